@@ -1,0 +1,4 @@
+add_executable(throng-server main.cpp)
+target_link_libraries(throng-server PRIVATE throng::sim throng::scene spdlog::spdlog CLI11::CLI11)
+target_compile_definitions(throng-server PRIVATE THRONG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+throng_target_defaults(throng-server)

@@ -1,0 +1,113 @@
+#pragma once
+// A scene as plain data: the floor, its walls, where people come from and where they go.
+// content/scenes/*.json is parsed into this by throng::scene (server/scene); tests and
+// benchmarks also build it directly. Units: metres, seconds. y grows "north".
+
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include "throng/sim/params.hpp"
+#include "throng/sim/vec2.hpp"
+
+namespace throng::sim {
+
+struct Rect {
+  Vec2 min{0, 0};
+  Vec2 max{0, 0};
+  [[nodiscard]] bool contains(Vec2 p) const {
+    return p.x >= min.x && p.x <= max.x && p.y >= min.y && p.y <= max.y;
+  }
+  [[nodiscard]] float width() const { return max.x - min.x; }
+  [[nodiscard]] float height() const { return max.y - min.y; }
+  [[nodiscard]] float area() const { return width() * height(); }
+};
+
+// A goal or spawn area: a rectangle, or a circle when radius > 0.
+struct Area {
+  Rect rect;
+  Vec2 center{0, 0};
+  float radius = 0.0f;
+  [[nodiscard]] bool is_circle() const { return radius > 0.0f; }
+  [[nodiscard]] bool contains(Vec2 p) const {
+    if (is_circle()) return dist2(p, center) <= radius * radius;
+    return rect.contains(p);
+  }
+  [[nodiscard]] Rect bounds() const {
+    if (is_circle()) return {{center.x - radius, center.y - radius}, {center.x + radius, center.y + radius}};
+    return rect;
+  }
+  static Area make_rect(Vec2 lo, Vec2 hi) { return Area{{lo, hi}, {}, 0.0f}; }
+  static Area make_circle(Vec2 c, float r) { return Area{{}, c, r}; }
+};
+
+struct WallSegment {
+  Vec2 a;
+  Vec2 b;
+};
+
+struct GoalDesc {
+  std::string name;
+  Area area;
+  // The navigation field of this goal covers field_bounds (default: the scene bounds).
+  std::optional<Rect> field_bounds;
+};
+
+// What a group does with its goals. A plan is a list of goal indices.
+enum class PlanOrder : uint8_t { Sequence, Random };
+enum class PlanEnd : uint8_t {
+  Loop,  // start over (Random never ends)
+  Sink,  // agents leave the world on entering the last goal
+  Stop,  // stand at the last goal
+};
+
+struct PlanDesc {
+  std::string name;
+  std::vector<uint32_t> goals;  // indices into SceneDesc::goals
+  PlanOrder order = PlanOrder::Sequence;
+  PlanEnd end = PlanEnd::Loop;
+  bool respawn = false;            // Sink: re-enter at the spawner's area
+  float dwell_min = 0.0f;          // s, time a group stands at a goal before the next
+  float dwell_max = 0.0f;
+};
+
+// Group-size distribution: P(size = sizes[i]) proportional to weights[i].
+struct GroupSizes {
+  std::vector<uint32_t> sizes{1};
+  std::vector<float> weights{1.0f};
+};
+
+struct SpawnerDesc {
+  std::string name;
+  Area area;
+  uint32_t plan = 0;            // index into SceneDesc::plans
+  uint32_t initial = 0;         // agents placed at load
+  float rate = 0.0f;            // agents per second afterwards (0: none)
+  uint32_t total = 0;           // cap on agents emitted by rate (0: unlimited while alive < initial)
+  GroupSizes groups;
+};
+
+struct CrowdDesc {
+  float speed_mean = 1.3f;  // m/s, desired speed v0 ~ N(mean, sd) [H2000, issue]
+  float speed_sd = 0.2f;
+  float speed_min = 0.5f;   // truncation of the normal draw
+  float speed_max = 2.1f;
+  float radius_min = 0.25f;  // m, body radius ~ U(min, max) [H2000]
+  float radius_max = 0.35f;
+  float tracked_radius = 0.3f;  // m, for tracked and remote agents
+};
+
+struct SceneDesc {
+  std::string name;
+  Rect bounds;
+  std::vector<WallSegment> walls;
+  std::vector<GoalDesc> goals;
+  std::vector<PlanDesc> plans;
+  std::vector<SpawnerDesc> spawners;
+  CrowdDesc crowd;
+  SimParams sim;
+  float field_resolution = 0.5f;  // m, cell size of navigation fields
+};
+
+}  // namespace throng::sim

@@ -1,0 +1,40 @@
+if(THRONG_BUILD_TESTS)
+  find_package(GTest REQUIRED)
+  include(GoogleTest)
+
+  # One gtest binary per module; scenario tests get a label so they can be run alone.
+  function(throng_test name)
+    cmake_parse_arguments(T "" "LABEL" "SOURCES;LIBS" ${ARGN})
+    add_executable(${name} ${T_SOURCES})
+    target_link_libraries(${name} PRIVATE ${T_LIBS} GTest::gtest GTest::gtest_main)
+    target_compile_definitions(${name} PRIVATE THRONG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+    throng_target_defaults(${name})
+    gtest_discover_tests(${name} DISCOVERY_TIMEOUT 60 PROPERTIES LABELS "${T_LABEL}"
+                         TIMEOUT 900)
+  endfunction()
+
+  throng_test(throng_sim_unit_tests LABEL unit
+    SOURCES unit/sim_forces_test.cpp unit/sim_world_test.cpp unit/sim_nav_test.cpp
+    LIBS throng::sim)
+  target_include_directories(throng_sim_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/sim/src)
+  throng_test(throng_scene_unit_tests LABEL unit
+    SOURCES unit/scene_loader_test.cpp
+    LIBS throng::scene)
+  throng_test(throng_sim_scenario_tests LABEL scenario
+    SOURCES scenario/sim_scenarios_test.cpp
+    LIBS throng::sim throng::scene)
+  throng_test(throng_server_tests LABEL integration
+    SOURCES integration/server_cli_test.cpp
+    LIBS throng::sim)
+  target_compile_definitions(throng_server_tests PRIVATE
+    THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>")
+  add_dependencies(throng_server_tests throng-server)
+endif()
+
+if(THRONG_BUILD_BENCHMARKS)
+  find_package(benchmark REQUIRED)
+  add_executable(throng-bench-sim bench/bench_sim.cpp)
+  target_link_libraries(throng-bench-sim PRIVATE throng::sim throng::scene benchmark::benchmark)
+  target_compile_definitions(throng-bench-sim PRIVATE THRONG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  throng_target_defaults(throng-bench-sim)
+endif()
