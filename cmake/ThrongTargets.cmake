@@ -19,7 +19,9 @@ endfunction()
 
 # Simulation code: same inputs, same bits. No fast-math, no fused multiply-add contraction
 # (FMA on one machine and not another, or in a vector loop and not its scalar tail, would
-# change results).
+# change results). -fno-math-errno and -fno-trapping-math change no result: they let GCC
+# vectorise sqrt and speculate float->int conversions in the neighbour loop.
 function(throng_deterministic_fp target)
-  target_compile_options(${target} PRIVATE -ffp-contract=off -fno-fast-math)
+  target_compile_options(${target} PRIVATE -ffp-contract=off -fno-fast-math -fno-math-errno
+                                   -fno-trapping-math)
 endfunction()

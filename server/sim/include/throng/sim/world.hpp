@@ -99,8 +99,11 @@ public:
   // Makes `leader` the group's leader: it joins the group, and the others follow it.
   Status set_group_leader(GroupId group, AgentId leader);
   Status join_group(AgentId agent, GroupId group);
+  // Sends the group straight to a point (no plan, no navigation field); it stands on arrival.
+  Status set_group_target(GroupId group, Vec2 target);
   [[nodiscard]] std::optional<AgentId> group_leader(GroupId group) const;
   [[nodiscard]] uint32_t group_size(GroupId group) const;
+  [[nodiscard]] size_t group_count() const;  // live groups, solo agents included
 
   // ---- Reading the state (dense, valid until the next mutating call) -----------------------
   [[nodiscard]] size_t size() const;
