@@ -20,10 +20,18 @@ struct Force2 {
 // vectorised kernel reads only plain floats.
 struct PairConsts {
   float A, B, inv_B, k, kappa, lambda, eps2, upsilon;
-  bool fix;
+  bool fix, fix_tangential;
   explicit PairConsts(const ForceParams& p)
-      : A(p.A), B(p.B), inv_B(1.0f / p.B), k(p.k), kappa(p.kappa), lambda(p.anisotropy),
-        eps2(p.fix_epsilon * p.fix_epsilon), upsilon(p.fix_upsilon), fix(p.sliding_fix) {}
+      : A(p.A),
+        B(p.B),
+        inv_B(1.0f / p.B),
+        k(p.k),
+        kappa(p.kappa),
+        lambda(p.anisotropy),
+        eps2(p.fix_epsilon * p.fix_epsilon),
+        upsilon(p.fix_upsilon),
+        fix(p.sliding_fix),
+        fix_tangential(p.fix_on_tangential) {}
 };
 
 // Force on agent i from agent j [H2000 eq. 2], with the anisotropy of [HJ2007] on the social
@@ -46,15 +54,18 @@ inline Force2 agent_agent_force(const PairConsts& p, float dx, float dy, float d
   const float g = overlap > 0.0f ? overlap : 0.0f;  // g(x) = x in contact, else 0
   const float normal = p.A * e * w + p.k * g;
 
-  // The fix: |v_j - v_i| <= epsilon replaces Delta v_ji by upsilon, here |upsilon| times i's
-  // right-hand side (ey, -ex). A lock happens short of contact (the social term stops both
-  // agents before they touch), where Helbing's g() is zero, so the fixed term reaches as far
-  // as the social term: g_slide = max(g, B exp(min(overlap, 0)/B)).
-  const bool fix = p.fix & ((dvx * dvx + dvy * dvy) <= p.eps2);
+  // The fix: a vanishing velocity difference is replaced by upsilon, here |upsilon| times i's
+  // right-hand side (ey, -ex). Which difference: the tangential one |Delta v^t_ji| (the case
+  // the seed describes, agents facing each other) or, with fix_on_tangential off, the whole
+  // |Delta v_ji| (agents already at rest). A lock happens short of contact, where Helbing's
+  // g() is zero, so the fixed term reaches as far as the social term:
+  // g_slide = max(g, B exp(min(overlap, 0)/B)). See docs/simulation.md.
+  const float dvt_orig = dvx * tx + dvy * ty;  // Delta v^t_ji = (v_j - v_i) . t_ij
+  const float small = p.fix_tangential ? dvt_orig * dvt_orig : dvx * dvx + dvy * dvy;
+  const bool fix = p.fix & (small <= p.eps2);
   const float ux = p.upsilon * ey, uy = -p.upsilon * ex;
   const float ext = p.B * (overlap < 0.0f ? e : 1.0f);
-  // Delta v^t_ji = (v_j - v_i) . t_ij
-  const float dvt = fix ? (ux * tx + uy * ty) : (dvx * tx + dvy * ty);
+  const float dvt = fix ? (ux * tx + uy * ty) : dvt_orig;
   const float g_slide = fix ? (g > ext ? g : ext) : g;
   const float tangential = p.kappa * g_slide * dvt;
   return {normal * nx + tangential * tx, normal * ny + tangential * ty};

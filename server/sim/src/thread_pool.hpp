@@ -27,7 +27,8 @@ public:
   void run(size_t tasks, const std::function<void(size_t)>& fn);
 
   // Splits [0, n) into about size() * 4 contiguous ranges and calls fn(begin, end).
-  void parallel_for(size_t n, const std::function<void(size_t, size_t)>& fn, size_t min_chunk = 256);
+  void parallel_for(size_t n, const std::function<void(size_t, size_t)>& fn,
+                    size_t min_chunk = 256);
 
 private:
   void worker_loop();

@@ -6,7 +6,9 @@
 namespace throng::sim {
 
 namespace {
-float orient(Vec2 a, Vec2 b, Vec2 c) { return cross(b - a, c - a); }
+float orient(Vec2 a, Vec2 b, Vec2 c) {
+  return cross(b - a, c - a);
+}
 bool on_segment(Vec2 a, Vec2 b, Vec2 p) {
   return std::min(a.x, b.x) <= p.x && p.x <= std::max(a.x, b.x) && std::min(a.y, b.y) <= p.y &&
          p.y <= std::max(a.y, b.y);
@@ -36,7 +38,8 @@ float rect_segment_dist2(const Rect& r, Vec2 a, Vec2 b) {
   for (int i = 0; i < 4; ++i)
     if (segments_intersect(a, b, c[i], c[(i + 1) % 4])) return 0.0f;
   float best = std::min(point_rect_dist2(a, r), point_rect_dist2(b, r));
-  for (const Vec2& corner : c) best = std::min(best, dist2(corner, closest_on_segment(corner, a, b)));
+  for (const Vec2& corner : c)
+    best = std::min(best, dist2(corner, closest_on_segment(corner, a, b)));
   return best;
 }
 

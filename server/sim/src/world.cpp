@@ -50,7 +50,6 @@ namespace {
 constexpr uint32_t kInvalid = UINT32_MAX;
 constexpr float kMaxExternalSpeed = 15.0f;  // m/s; faster "people" are tracking errors
 constexpr float kArriveDistance = 0.3f;     // m; a group's point target counts as reached
-constexpr float kFollowLookahead = 0.8f;    // s; followers aim where the leader will be
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {
@@ -62,11 +61,11 @@ enum class NavMode : uint8_t { Stand, Goal, Direct };
 struct Group {
   bool alive = false;
   uint32_t plan = kNoPlan;
-  uint32_t step = 0;          // position in the plan's goal list
-  uint32_t goal = kInvalid;   // current goal index (scene.goals)
+  uint32_t step = 0;         // position in the plan's goal list
+  uint32_t goal = kInvalid;  // current goal index (scene.goals)
   NavMode mode = NavMode::Stand;
-  Vec2 target{0, 0};          // point inside the goal, or the Direct target
-  double dwell_until = 0.0;   // s; standing at a goal until then
+  Vec2 target{0, 0};         // point inside the goal, or the Direct target
+  double dwell_until = 0.0;  // s; standing at a goal until then
   uint32_t spawner = kInvalid;
   AgentId leader{};
   uint32_t count = 0;
@@ -75,9 +74,9 @@ struct Group {
 
 // Per-group values derived at the start of each tick's forces phase.
 struct GroupFrame {
-  std::vector<float> cx, cy;       // centre of mass of live members
-  std::vector<uint32_t> n;         // live members
-  std::vector<uint32_t> leader;    // dense index of the leader, or kInvalid
+  std::vector<float> cx, cy;     // centre of mass of live members
+  std::vector<uint32_t> n;       // live members
+  std::vector<uint32_t> leader;  // dense index of the leader, or kInvalid
 };
 
 // Spatial hash for placing new agents without overlap.
@@ -92,8 +91,7 @@ public:
       for (int64_t x = kx - 1; x <= kx + 1; ++x) {
         const auto it = map_.find(pack(x, y));
         if (it == map_.end()) continue;
-        for (const auto& e : it->second)
-          best = std::min(best, std::sqrt(dist2(p, e.p)) - r - e.r);
+        for (const auto& e : it->second) best = std::min(best, std::sqrt(dist2(p, e.p)) - r - e.r);
       }
     }
     return best;
@@ -105,7 +103,8 @@ private:
     float r;
   };
   [[nodiscard]] std::pair<int64_t, int64_t> cell_of(Vec2 p) const {
-    return {static_cast<int64_t>(std::floor(p.x / cell_)), static_cast<int64_t>(std::floor(p.y / cell_))};
+    return {static_cast<int64_t>(std::floor(p.x / cell_)),
+            static_cast<int64_t>(std::floor(p.y / cell_))};
   }
   static uint64_t pack(int64_t x, int64_t y) {
     return (static_cast<uint64_t>(x) << 32) ^ static_cast<uint64_t>(y & 0xffffffff);
@@ -127,7 +126,9 @@ Vec2 random_point_in(const Area& a, Rng& rng) {
   return {rng.uniform(a.rect.min.x, a.rect.max.x), rng.uniform(a.rect.min.y, a.rect.max.y)};
 }
 
-bool finite_nonneg(float v) { return std::isfinite(v) && v >= 0.0f; }
+bool finite_nonneg(float v) {
+  return std::isfinite(v) && v >= 0.0f;
+}
 
 }  // namespace
 
@@ -147,7 +148,8 @@ struct World::Impl {
   std::vector<NavField> fields;  // one per goal
 
   // ---- agents (dense) ----
-  std::vector<float> px, py, vx, vy, rad, v0, ax, ay;
+  std::vector<float> px, py, vx, vy, rad, v0;
+  std::vector<float> ax, ay, vmax;  // written by the forces phase, read by integrate
   std::vector<AgentKind> kind;
   std::vector<GroupId> group;
   std::vector<uint32_t> slot_of;  // dense -> slot
@@ -190,8 +192,10 @@ struct World::Impl {
     const Rect& b = scene.bounds;
     if (!(b.width() > 0.0f && b.height() > 0.0f) || !is_finite(b.min) || !is_finite(b.max))
       return Status::error(ErrorCode::InvalidScene, "scene bounds must be a non-empty rectangle");
-    if (!(dt > 0.0 && dt <= 0.1)) return Status::error(ErrorCode::InvalidScene, "dt must be in (0, 0.1] s");
-    if (!(fp.cutoff > 0.1f)) return Status::error(ErrorCode::InvalidScene, "forces.cutoff must be > 0.1 m");
+    if (!(dt > 0.0 && dt <= 0.1))
+      return Status::error(ErrorCode::InvalidScene, "dt must be in (0, 0.1] s");
+    if (!(fp.cutoff > 0.1f))
+      return Status::error(ErrorCode::InvalidScene, "forces.cutoff must be > 0.1 m");
     if (!(fp.tau > 0.0f && fp.B > 0.0f && fp.mass > 0.0f))
       return Status::error(ErrorCode::InvalidScene, "forces tau, B and mass must be > 0");
     cell = fp.cutoff;
@@ -214,24 +218,27 @@ struct World::Impl {
         return Status::error(ErrorCode::InvalidScene, "plan '" + plan.name + "' has no goals");
       for (uint32_t g : plan.goals)
         if (g >= scene.goals.size())
-          return Status::error(ErrorCode::InvalidScene, "plan '" + plan.name + "' names a missing goal");
+          return Status::error(ErrorCode::InvalidScene,
+                               "plan '" + plan.name + "' names a missing goal");
     }
     for (const auto& sp : scene.spawners) {
       if (sp.plan >= scene.plans.size() && sp.plan != kNoPlan)
-        return Status::error(ErrorCode::InvalidScene, "spawner '" + sp.name + "' names a missing plan");
+        return Status::error(ErrorCode::InvalidScene,
+                             "spawner '" + sp.name + "' names a missing plan");
       if (sp.groups.sizes.empty() || sp.groups.sizes.size() != sp.groups.weights.size())
         return Status::error(ErrorCode::InvalidScene, "spawner '" + sp.name + "': bad group sizes");
       for (uint32_t n : sp.groups.sizes)
         if (n == 0 || n > kMaxGroupSize)
-          return Status::error(ErrorCode::InvalidScene, "spawner '" + sp.name + "': group size out of range");
+          return Status::error(ErrorCode::InvalidScene,
+                               "spawner '" + sp.name + "': group size out of range");
     }
     // Navigation fields only matter where walls can stand between an agent and its goal.
     fields.resize(scene.goals.size());
     if (!scene.walls.empty()) {
       pool.run(scene.goals.size(), [&](size_t g) {
         const GoalDesc& goal = scene.goals[g];
-        fields[g] = NavField::build(goal.field_bounds.value_or(scene.bounds), scene.field_resolution,
-                                    goal.area, walls);
+        fields[g] = NavField::build(goal.field_bounds.value_or(scene.bounds),
+                                    scene.field_resolution, goal.area, walls);
       });
     }
     spawners.resize(scene.spawners.size());
@@ -262,7 +269,8 @@ struct World::Impl {
     ++live_groups;
     if (plan != kNoPlan) {
       const PlanDesc& pd = scene.plans[plan];
-      groups[g].step = pd.order == PlanOrder::Random ? rng.below(static_cast<uint32_t>(pd.goals.size())) : 0;
+      groups[g].step =
+          pd.order == PlanOrder::Random ? rng.below(static_cast<uint32_t>(pd.goals.size())) : 0;
       set_goal(groups[g], pd.goals[groups[g].step]);
     }
     return g;
@@ -312,7 +320,8 @@ struct World::Impl {
       return Status::error(ErrorCode::OutOfBounds, "spawn: position outside the scene bounds");
     if (!finite_nonneg(s.radius) || s.radius > 2.0f || !finite_nonneg(s.desired_speed) ||
         s.desired_speed > 10.0f)
-      return Status::error(ErrorCode::InvalidArgument, "spawn: radius or desired speed out of range");
+      return Status::error(ErrorCode::InvalidArgument,
+                           "spawn: radius or desired speed out of range");
     if (s.group != kNoGroup) {
       if (!group_ok(s.group)) return Status::error(ErrorCode::NotFound, "spawn: no such group");
       if (groups[s.group].count >= kMaxGroupSize)
@@ -349,6 +358,7 @@ struct World::Impl {
     v0.push_back(speed);
     ax.push_back(0.0f);
     ay.push_back(0.0f);
+    vmax.push_back(0.0f);
     kind.push_back(s.kind);
     group.push_back(g);
     slot_of.push_back(slot);
@@ -372,13 +382,14 @@ struct World::Impl {
       v0[i] = v0[last];
       ax[i] = ax[last];
       ay[i] = ay[last];
+      vmax[i] = vmax[last];
       kind[i] = kind[last];
       group[i] = group[last];
       slot_of[i] = slot_of[last];
       cell_of[i] = cell_of[last];
       slot_index[slot_of[i]] = i;
     }
-    for (auto* v : {&px, &py, &vx, &vy, &rad, &v0, &ax, &ay}) v->pop_back();
+    for (auto* v : {&px, &py, &vx, &vy, &rad, &v0, &ax, &ay, &vmax}) v->pop_back();
     kind.pop_back();
     group.pop_back();
     slot_of.pop_back();
@@ -402,12 +413,13 @@ struct World::Impl {
       float best_clear = -std::numeric_limits<float>::infinity();
       for (int tries = 0; tries < 24; ++tries) {
         Vec2 p = n == 1 || tries >= 12 ? random_point_in(sd.area, rng)
-                                        : Vec2{centre.x + rng.uniform(-spread, spread),
-                                               centre.y + rng.uniform(-spread, spread)};
+                                       : Vec2{centre.x + rng.uniform(-spread, spread),
+                                              centre.y + rng.uniform(-spread, spread)};
         if (!sd.area.contains(p) || !scene.bounds.contains(p)) continue;
         float clear = placed.clearance(p, r);
         for (uint32_t w = 0; w < walls.size(); ++w) {  // walls: only a spawn-time cost
-          const Vec2 q = closest_on_segment(p, {walls.ax[w], walls.ay[w]}, {walls.bx[w], walls.by[w]});
+          const Vec2 q =
+              closest_on_segment(p, {walls.ax[w], walls.ay[w]}, {walls.bx[w], walls.by[w]});
           clear = std::min(clear, std::sqrt(dist2(p, q)) - r);
         }
         if (clear > best_clear) {
@@ -541,7 +553,8 @@ struct World::Impl {
     pool.run(chunks, [&](size_t c) {
       uint32_t* offsets = chunk_counts.data() + c * cells;
       const size_t e = std::min(n, (c + 1) * per);
-      for (size_t i = c * per; i < e; ++i) cell_items[offsets[cell_of[i]]++] = static_cast<uint32_t>(i);
+      for (size_t i = c * per; i < e; ++i)
+        cell_items[offsets[cell_of[i]]++] = static_cast<uint32_t>(i);
     });
   }
 
@@ -555,7 +568,7 @@ struct World::Impl {
   // Puts the agent arrays in cell order; afterwards cell_items is the identity.
   void reorder() {
     std::vector<float> tf;
-    for (auto* v : {&px, &py, &vx, &vy, &rad, &v0, &ax, &ay}) permute(*v, tf);
+    for (auto* v : {&px, &py, &vx, &vy, &rad, &v0, &ax, &ay, &vmax}) permute(*v, tf);
     std::vector<uint32_t> tu;
     permute(group, tu);
     permute(slot_of, tu);
@@ -576,44 +589,50 @@ struct World::Impl {
     gframe.cy.resize(ng);
     gframe.n.resize(ng);
     gframe.leader.resize(ng);
-    pool.parallel_for(ng, [&](size_t b, size_t e) {
-      for (size_t g = b; g < e; ++g) {
-        const Group& gr = groups[g];
-        float sx = 0, sy = 0;
-        uint32_t n = 0;
-        if (gr.alive) {
-          for (uint32_t k = 0; k < gr.count; ++k) {
-            const uint32_t i = slot_index[gr.members[k]];
-            sx += px[i];
-            sy += py[i];
-            ++n;
+    pool.parallel_for(
+        ng,
+        [&](size_t b, size_t e) {
+          for (size_t g = b; g < e; ++g) {
+            const Group& gr = groups[g];
+            float sx = 0, sy = 0;
+            uint32_t n = 0;
+            if (gr.alive) {
+              for (uint32_t k = 0; k < gr.count; ++k) {
+                const uint32_t i = slot_index[gr.members[k]];
+                sx += px[i];
+                sy += py[i];
+                ++n;
+              }
+            }
+            gframe.n[g] = n;
+            gframe.cx[g] = n ? sx / static_cast<float>(n) : 0.0f;
+            gframe.cy[g] = n ? sy / static_cast<float>(n) : 0.0f;
+            gframe.leader[g] = gr.alive && gr.leader.valid() ? dense(gr.leader) : kInvalid;
           }
-        }
-        gframe.n[g] = n;
-        gframe.cx[g] = n ? sx / static_cast<float>(n) : 0.0f;
-        gframe.cy[g] = n ? sy / static_cast<float>(n) : 0.0f;
-        gframe.leader[g] = gr.alive && gr.leader.valid() ? dense(gr.leader) : kInvalid;
-      }
-    }, 1024);
+        },
+        1024);
   }
 
   // ---- forces --------------------------------------------------------------------------------
-  // Desired direction and speed of virtual agent i.
-  void desire(uint32_t i, float& ex, float& ey, float& speed) const {
+  // Desired direction and speed of virtual agent i, and the v0 its speed cap is based on.
+  void desire(uint32_t i, float& ex, float& ey, float& speed, float& v0_eff) const {
     const GroupId g = group[i];
     const Group& gr = groups[g];
     const uint32_t leader = gframe.leader[g];
     ex = ey = 0.0f;
-    speed = v0[i];
+    speed = v0_eff = v0[i];
     if (leader != kInvalid && leader != i) {
-      const float tx = px[leader] + kFollowLookahead * vx[leader] - px[i];
-      const float ty = py[leader] + kFollowLookahead * vy[leader] - py[i];
+      const float lt = fp.follow_lookahead;
+      const float tx = px[leader] + lt * vx[leader] - px[i];
+      const float ty = py[leader] + lt * vy[leader] - py[i];
       const float d = std::sqrt(tx * tx + ty * ty);
       if (d > 1e-4f) {
         ex = tx / d;
         ey = ty / d;
       }
-      speed *= std::min(1.0f, d / fp.follow_slow_radius);
+      const float vl = std::sqrt(vx[leader] * vx[leader] + vy[leader] * vy[leader]);
+      v0_eff = std::max(v0[i], vl);
+      speed = std::clamp(vl + (d - fp.follow_distance), 0.0f, fp.speed_cap_factor * v0_eff);
       return;
     }
     if (gr.mode == NavMode::Stand) return;
@@ -677,11 +696,12 @@ struct World::Impl {
     for (uint32_t s = b; s < e; ++s) {
       const uint32_t i = cell_items[s];
       if (kind[i] != AgentKind::Virtual) {
-        ax[i] = ay[i] = 0.0f;
+        ax[i] = ay[i] = vmax[i] = 0.0f;
         continue;
       }
-      float ex, ey, speed;
-      desire(i, ex, ey, speed);
+      float ex, ey, speed, v0_eff;
+      desire(i, ex, ey, speed, v0_eff);
+      vmax[i] = fp.speed_cap_factor * v0_eff;
       const float pxi = px[i], pyi = py[i], vxi = vx[i], vyi = vy[i], ri = rad[i];
       const ForceParams& p = fp;
       const PairConsts pc(fp);
@@ -767,7 +787,8 @@ struct World::Impl {
     for (size_t t = 1; t < tasks; ++t) {
       const auto target = static_cast<uint32_t>(n * t / tasks);
       bounds[t] = static_cast<uint32_t>(
-          std::upper_bound(cell_start.begin(), cell_start.begin() + static_cast<ptrdiff_t>(cells), target) -
+          std::upper_bound(cell_start.begin(), cell_start.begin() + static_cast<ptrdiff_t>(cells),
+                           target) -
           cell_start.begin());
       bounds[t] = std::max(bounds[t], bounds[t - 1]);
     }
@@ -782,7 +803,6 @@ struct World::Impl {
   // would cross a wall keeps only its component along the wall, or is cancelled.
   void phase_integrate() {
     const float h = static_cast<float>(dt);
-    const float cap = fp.speed_cap_factor;
     const Rect b = scene.bounds;
     std::atomic<uint64_t> clamps{0};
     pool.parallel_for(px.size(), [&](size_t lo, size_t hi) {
@@ -790,9 +810,9 @@ struct World::Impl {
       for (size_t i = lo; i < hi; ++i) {
         if (kind[i] != AgentKind::Virtual) continue;
         float nvx = vx[i] + ax[i] * h, nvy = vy[i] + ay[i] * h;
-        const float s2 = nvx * nvx + nvy * nvy, vmax = cap * v0[i];
-        if (s2 > vmax * vmax) {
-          const float s = vmax / std::sqrt(s2);
+        const float s2 = nvx * nvx + nvy * nvy;
+        if (s2 > vmax[i] * vmax[i]) {
+          const float s = vmax[i] / std::sqrt(s2);
           nvx *= s;
           nvy *= s;
         }
@@ -812,7 +832,8 @@ struct World::Impl {
         }
         // The slide along one wall may cross another (a corner): then do not move at all.
         for (const uint32_t* w = cell_walls.begin(c); w != cell_walls.end(c); ++w) {
-          if (segments_intersect(from, to, {walls.ax[*w], walls.ay[*w]}, {walls.bx[*w], walls.by[*w]})) {
+          if (segments_intersect(from, to, {walls.ax[*w], walls.ay[*w]},
+                                 {walls.bx[*w], walls.by[*w]})) {
             to = from;
             nvx = nvy = 0.0f;
             break;
@@ -862,7 +883,8 @@ struct World::Impl {
     const double now = static_cast<double>(ticks) * dt;
     for (GroupId gid = 0; gid < groups.size(); ++gid) {
       Group& g = groups[gid];
-      if (!g.alive || g.plan == kNoPlan || (g.leader.valid() && dense(g.leader) != kInvalid)) continue;
+      if (!g.alive || g.plan == kNoPlan || (g.leader.valid() && dense(g.leader) != kInvalid))
+        continue;
       if (g.dwell_until > 0.0) {
         if (now < g.dwell_until) continue;
         g.dwell_until = 0.0;
@@ -959,9 +981,13 @@ Result<World> World::create(const SceneDesc& scene, const WorldOptions& options)
   return World(std::move(impl));
 }
 
-void World::step() { impl_->step(); }
+void World::step() {
+  impl_->step();
+}
 
-Result<AgentId> World::spawn(const AgentSpawn& s) { return impl_->spawn(s); }
+Result<AgentId> World::spawn(const AgentSpawn& s) {
+  return impl_->spawn(s);
+}
 
 Status World::despawn(AgentId id) {
   const uint32_t i = impl_->dense(id);
@@ -1008,7 +1034,8 @@ Status World::join_group(AgentId agent, GroupId g) {
   if (i == kInvalid) return Status::error(ErrorCode::NotFound, "join_group: no such agent");
   if (!w.group_ok(g)) return Status::error(ErrorCode::NotFound, "join_group: no such group");
   if (w.group[i] == g) return Status::success();
-  if (w.groups[g].count >= kMaxGroupSize) return Status::error(ErrorCode::Capacity, "join_group: group is full");
+  if (w.groups[g].count >= kMaxGroupSize)
+    return Status::error(ErrorCode::Capacity, "join_group: group is full");
   w.remove_member(w.group[i], agent.slot);
   w.add_member(g, agent.slot);
   w.group[i] = g;
@@ -1038,18 +1065,40 @@ std::optional<AgentId> World::group_leader(GroupId g) const {
   if (!impl_->group_ok(g) || !impl_->groups[g].leader.valid()) return std::nullopt;
   return impl_->groups[g].leader;
 }
-uint32_t World::group_size(GroupId g) const { return impl_->group_ok(g) ? impl_->groups[g].count : 0; }
-size_t World::group_count() const { return impl_->live_groups; }
+uint32_t World::group_size(GroupId g) const {
+  return impl_->group_ok(g) ? impl_->groups[g].count : 0;
+}
+size_t World::group_count() const {
+  return impl_->live_groups;
+}
 
-size_t World::size() const { return impl_->px.size(); }
-std::span<const float> World::pos_x() const { return impl_->px; }
-std::span<const float> World::pos_y() const { return impl_->py; }
-std::span<const float> World::vel_x() const { return impl_->vx; }
-std::span<const float> World::vel_y() const { return impl_->vy; }
-std::span<const float> World::radius() const { return impl_->rad; }
-std::span<const AgentKind> World::kinds() const { return impl_->kind; }
-std::span<const GroupId> World::groups() const { return impl_->group; }
-AgentId World::id_at(size_t index) const { return impl_->id_of(static_cast<uint32_t>(index)); }
+size_t World::size() const {
+  return impl_->px.size();
+}
+std::span<const float> World::pos_x() const {
+  return impl_->px;
+}
+std::span<const float> World::pos_y() const {
+  return impl_->py;
+}
+std::span<const float> World::vel_x() const {
+  return impl_->vx;
+}
+std::span<const float> World::vel_y() const {
+  return impl_->vy;
+}
+std::span<const float> World::radius() const {
+  return impl_->rad;
+}
+std::span<const AgentKind> World::kinds() const {
+  return impl_->kind;
+}
+std::span<const GroupId> World::groups() const {
+  return impl_->group;
+}
+AgentId World::id_at(size_t index) const {
+  return impl_->id_of(static_cast<uint32_t>(index));
+}
 std::optional<size_t> World::index_of(AgentId id) const {
   const uint32_t i = impl_->dense(id);
   if (i == kInvalid) return std::nullopt;
@@ -1068,13 +1117,29 @@ std::optional<Vec2> World::velocity(AgentId id) const {
 size_t World::count(AgentKind k) const {
   return static_cast<size_t>(std::count(impl_->kind.begin(), impl_->kind.end(), k));
 }
-uint64_t World::state_hash() const { return impl_->hash(); }
-uint64_t World::tick() const { return impl_->ticks; }
-double World::time() const { return static_cast<double>(impl_->ticks) * impl_->dt; }
-const SceneDesc& World::scene() const { return impl_->scene; }
-const WorldStats& World::stats() const { return impl_->stats; }
-const TickProfile& World::profile() const { return impl_->profile; }
-unsigned World::thread_count() const { return impl_->pool.size(); }
-ForceParams& World::force_params() { return impl_->fp; }
+uint64_t World::state_hash() const {
+  return impl_->hash();
+}
+uint64_t World::tick() const {
+  return impl_->ticks;
+}
+double World::time() const {
+  return static_cast<double>(impl_->ticks) * impl_->dt;
+}
+const SceneDesc& World::scene() const {
+  return impl_->scene;
+}
+const WorldStats& World::stats() const {
+  return impl_->stats;
+}
+const TickProfile& World::profile() const {
+  return impl_->profile;
+}
+unsigned World::thread_count() const {
+  return impl_->pool.size();
+}
+ForceParams& World::force_params() {
+  return impl_->fp;
+}
 
 }  // namespace throng::sim

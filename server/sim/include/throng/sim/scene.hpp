@@ -35,7 +35,8 @@ struct Area {
     return rect.contains(p);
   }
   [[nodiscard]] Rect bounds() const {
-    if (is_circle()) return {{center.x - radius, center.y - radius}, {center.x + radius, center.y + radius}};
+    if (is_circle())
+      return {{center.x - radius, center.y - radius}, {center.x + radius, center.y + radius}};
     return rect;
   }
   static Area make_rect(Vec2 lo, Vec2 hi) { return Area{{lo, hi}, {}, 0.0f}; }
@@ -67,8 +68,8 @@ struct PlanDesc {
   std::vector<uint32_t> goals;  // indices into SceneDesc::goals
   PlanOrder order = PlanOrder::Sequence;
   PlanEnd end = PlanEnd::Loop;
-  bool respawn = false;            // Sink: re-enter at the spawner's area
-  float dwell_min = 0.0f;          // s, time a group stands at a goal before the next
+  bool respawn = false;    // Sink: re-enter at the spawner's area
+  float dwell_min = 0.0f;  // s, time a group stands at a goal before the next
   float dwell_max = 0.0f;
 };
 
@@ -81,17 +82,17 @@ struct GroupSizes {
 struct SpawnerDesc {
   std::string name;
   Area area;
-  uint32_t plan = 0;            // index into SceneDesc::plans
-  uint32_t initial = 0;         // agents placed at load
-  float rate = 0.0f;            // agents per second afterwards (0: none)
-  uint32_t total = 0;           // cap on agents emitted by rate (0: unlimited while alive < initial)
+  uint32_t plan = 0;     // index into SceneDesc::plans
+  uint32_t initial = 0;  // agents placed at load
+  float rate = 0.0f;     // agents per second afterwards (0: none)
+  uint32_t total = 0;    // cap on agents emitted by rate (0: unlimited while alive < initial)
   GroupSizes groups;
 };
 
 struct CrowdDesc {
   float speed_mean = 1.3f;  // m/s, desired speed v0 ~ N(mean, sd) [H2000, issue]
   float speed_sd = 0.2f;
-  float speed_min = 0.5f;   // truncation of the normal draw
+  float speed_min = 0.5f;  // truncation of the normal draw
   float speed_max = 2.1f;
   float radius_min = 0.25f;  // m, body radius ~ U(min, max) [H2000]
   float radius_max = 0.35f;

@@ -58,11 +58,11 @@ struct TickProfile {  // milliseconds spent in each phase of the last tick
 struct WorldStats {
   uint64_t spawned = 0;
   uint64_t despawned = 0;
-  uint64_t arrived = 0;           // agents that entered a sink goal
-  uint64_t rejected_inputs = 0;   // external states refused at the API (NaN, out of bounds...)
-  uint64_t static_builds = 0;     // builds of walls/fields/grids: once per world
+  uint64_t arrived = 0;          // agents that entered a sink goal
+  uint64_t rejected_inputs = 0;  // external states refused at the API (NaN, out of bounds...)
+  uint64_t static_builds = 0;    // builds of walls/fields/grids: once per world
   uint64_t reorders = 0;
-  uint64_t wall_clamps = 0;       // moves stopped because they would have crossed a wall
+  uint64_t wall_clamps = 0;  // moves stopped because they would have crossed a wall
 };
 
 struct WorldOptions {

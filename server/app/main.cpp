@@ -1,0 +1,402 @@
+// throng-server: loads a scene and runs the crowd simulation at the scene's fixed rate.
+//
+// Real time means one tick per scene.sim.dt of wall time, scheduled on a fixed grid of
+// deadlines (start + n * dt) so that rounding in sleeps never accumulates into drift. When the
+// simulation falls behind it catches up with back-to-back ticks, but only a few in a row: a
+// machine that cannot keep up would otherwise run ever longer bursts and never recover (the
+// "spiral of death"). Past that bound the remaining backlog is dropped and counted.
+//
+// All logging goes to stderr (spdlog), which keeps stdout free for machine-readable output.
+//
+// Exit codes: 0 done or stopped by SIGINT/SIGTERM, 2 scene not loadable, 3 world not
+// creatable, 1 unexpected exception; bad command lines exit with CLI11's codes.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <exception>
+#include <filesystem>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "throng/scene/scene_loader.hpp"
+#include "throng/sim/scene.hpp"
+#include "throng/sim/status.hpp"
+#include "throng/sim/world.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+using throng::sim::AgentKind;
+using throng::sim::SceneDesc;
+using throng::sim::TickProfile;
+using throng::sim::World;
+
+constexpr int kExitOk = 0;
+constexpr int kExitUnexpected = 1;
+constexpr int kExitSceneError = 2;
+constexpr int kExitWorldError = 3;
+
+// Back-to-back ticks allowed before the backlog is dropped: enough to absorb a hiccup (a page
+// fault, a descheduled thread) without a visible jump, few enough to bound the catch-up time.
+constexpr int kMaxCatchUpTicks = 5;
+
+// A tick that starts later than this fraction of a period after its deadline counts as late.
+// Waking from sleep_until always costs some microseconds; that is jitter, not lateness.
+constexpr double kLateToleranceTicks = 0.25;
+
+struct Options {
+  std::string scene = "content/scenes/plaza.json";
+  uint64_t ticks = 0;    // 0: no limit
+  double seconds = 0.0;  // wall-clock limit; 0: no limit
+  bool as_fast_as_possible = false;
+  unsigned threads = 0;  // 0: hardware threads
+  std::string log_level = "info";
+  double status_interval = 1.0;  // s of wall time between status lines
+};
+
+// ---- Signals ------------------------------------------------------------------------------
+
+// Written only by the signal handler, read by the loop. A handler may do nothing but set a
+// flag of this type.
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+void on_stop_signal(int signal_number) {
+  g_stop_signal = signal_number;
+}
+
+void install_signal_handlers() {
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+}
+
+bool stop_requested() {
+  return g_stop_signal != 0;
+}
+
+// ---- Options and logging ------------------------------------------------------------------
+
+// CLI11 2.1 reads unsigned options with strtoull(base 0), which takes "-3" for 2^64 - 3 and
+// "010" for 8; a tick count must be what it looks like.
+CLI::Validator decimal_count() {
+  return CLI::Validator(
+      [](const std::string& text) -> std::string {
+        const bool digits =
+            !text.empty() && text.find_first_not_of("0123456789") == std::string::npos;
+        if (digits && (text == "0" || text.front() != '0')) return {};
+        return "expected a non-negative decimal integer, got '" + text + "'";
+      },
+      "");
+}
+
+void add_options(CLI::App& app, Options& options) {
+  // Ranges rather than CLI::NonNegativeNumber: its bound (DBL_MAX) makes unreadable errors.
+  app.add_option("--scene", options.scene,
+                 "Scene file (JSON); a relative path is looked up in the working directory, "
+                 "then in the source tree")
+      ->capture_default_str();
+  app.add_option("--ticks", options.ticks, "Stop after this many ticks (0: no limit)")
+      ->check(decimal_count())
+      ->capture_default_str();
+  app.add_option("--seconds", options.seconds,
+                 "Stop after this many seconds of wall time (0: no limit)")
+      ->check(CLI::Range(0.0, 1.0e9))
+      ->capture_default_str();
+  app.add_flag("--as-fast-as-possible", options.as_fast_as_possible,
+               "Run ticks back-to-back instead of in real time");
+  app.add_option("--threads", options.threads, "Simulation threads (0: hardware threads)")
+      ->check(decimal_count())
+      ->capture_default_str();
+  // transform, not check: only a transform may rewrite "DEBUG" to the "debug" spdlog expects.
+  app.add_option("--log-level", options.log_level, "Log level")
+      ->transform(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"},
+                                CLI::ignore_case))
+      ->capture_default_str();
+  app.add_option("--status-interval", options.status_interval,
+                 "Seconds of wall time between status lines")
+      ->check(CLI::Range(0.01, 3600.0))
+      ->capture_default_str();
+}
+
+void configure_logging(const std::string& level_name) {
+  spdlog::set_default_logger(spdlog::stderr_color_mt("throng"));
+  spdlog::set_level(spdlog::level::from_str(level_name));
+}
+
+// ---- Scene and world ----------------------------------------------------------------------
+
+// Scripts run the server from anywhere, so the default scene (a path inside the repository)
+// must resolve without a cd; an explicit path that exists from the cwd always wins.
+std::optional<std::filesystem::path> resolve_scene_path(const std::string& requested) {
+  namespace fs = std::filesystem;
+  const fs::path path{requested};
+  std::error_code ec;
+  if (fs::exists(path, ec)) return path;
+  if (path.is_relative()) {
+    const fs::path in_source = fs::path{THRONG_SOURCE_DIR} / path;
+    if (fs::exists(in_source, ec)) return in_source;
+  }
+  return std::nullopt;
+}
+
+std::optional<SceneDesc> load_scene(const std::string& requested) {
+  const auto path = resolve_scene_path(requested);
+  if (!path) {
+    spdlog::error("scene file not found: {} (looked in the working directory and in {})", requested,
+                  THRONG_SOURCE_DIR);
+    return std::nullopt;
+  }
+  auto scene = throng::scene::load_scene_file(path->string());
+  if (!scene) {
+    // The loader's message already names the file and the JSON path of the bad field.
+    spdlog::error("cannot load scene: {}", scene.error().message);
+    return std::nullopt;
+  }
+  spdlog::info("scene '{}' loaded from {}", scene->name, path->string());
+  return std::move(*scene);
+}
+
+// ---- Tick schedule ------------------------------------------------------------------------
+
+// Deadlines on the fixed grid start + slot * dt. Computing each one from the start (rather
+// than adding dt to the previous one) keeps long runs free of accumulated rounding.
+class TickSchedule {
+public:
+  TickSchedule(Clock::time_point start, double dt) : start_(start), dt_(dt) {}
+
+  [[nodiscard]] Clock::time_point deadline() const { return at(slot_); }
+  void advance() { ++slot_; }
+
+  // Drops every deadline at or before `now`; returns how many ticks that skipped. The next
+  // deadline stays on the grid, so simulated time lags wall time by exactly the ticks dropped.
+  uint64_t drop_backlog(Clock::time_point now) {
+    const double behind = std::chrono::duration<double>(now - deadline()).count();
+    if (behind < 0.0) return 0;
+    const auto skipped = static_cast<uint64_t>(std::floor(behind / dt_)) + 1;
+    slot_ += skipped;
+    return skipped;
+  }
+
+  [[nodiscard]] Clock::duration tolerance(double ticks) const { return seconds(ticks * dt_); }
+
+private:
+  static Clock::duration seconds(double s) {
+    return std::chrono::duration_cast<Clock::duration>(std::chrono::duration<double>(s));
+  }
+  [[nodiscard]] Clock::time_point at(uint64_t slot) const {
+    return start_ + seconds(static_cast<double>(slot) * dt_);
+  }
+
+  Clock::time_point start_;
+  double dt_;
+  uint64_t slot_ = 0;
+};
+
+// ---- Status reporting ---------------------------------------------------------------------
+
+double ms_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double, std::milli>(b - a).count();
+}
+
+double seconds_between(Clock::time_point a, Clock::time_point b) {
+  return std::chrono::duration<double>(b - a).count();
+}
+
+void add_profile(TickProfile& sum, const TickProfile& p) {
+  sum.spawn += p.spawn;
+  sum.grid += p.grid;
+  sum.groups += p.groups;
+  sum.forces += p.forces;
+  sum.integrate += p.integrate;
+  sum.goals += p.goals;
+  sum.total += p.total;
+}
+
+// Counters for the whole run.
+struct RunTotals {
+  uint64_t ticks = 0;
+  double tick_ms = 0.0;
+  uint64_t late = 0;
+  uint64_t dropped = 0;
+};
+
+// Collects tick times between status lines and prints one line per interval.
+class StatusReporter {
+public:
+  StatusReporter(Clock::time_point start, double interval_s)
+      : run_start_(start),
+        interval_(std::chrono::duration_cast<Clock::duration>(
+            std::chrono::duration<double>(interval_s))) {
+    reset(start, 0.0);
+  }
+
+  void record_tick(double tick_ms, const TickProfile& profile) {
+    ++ticks_;
+    tick_ms_sum_ += tick_ms;
+    tick_ms_max_ = std::max(tick_ms_max_, tick_ms);
+    add_profile(phase_sum_, profile);
+  }
+
+  void maybe_report(Clock::time_point now, const World& world, const RunTotals& totals) {
+    if (now < next_report_) return;
+    report(now, world, totals);
+    reset(now, world.time());
+  }
+
+private:
+  void reset(Clock::time_point now, double sim_time) {
+    interval_start_ = now;
+    interval_sim_start_ = sim_time;
+    next_report_ = now + interval_;
+    ticks_ = 0;
+    tick_ms_sum_ = 0.0;
+    tick_ms_max_ = 0.0;
+    phase_sum_ = {};
+  }
+
+  void report(Clock::time_point now, const World& world, const RunTotals& totals) const {
+    const double n = ticks_ > 0 ? static_cast<double>(ticks_) : 1.0;
+    const double wall = seconds_between(interval_start_, now);
+    const double rtf = wall > 0.0 ? (world.time() - interval_sim_start_) / wall : 0.0;
+    spdlog::info(
+        "agents {} (virtual {}, tracked {}, remote {}) | tick {:.3f} ms mean, {:.3f} ms max "
+        "[spawn {:.3f} grid {:.3f} groups {:.3f} forces {:.3f} integrate {:.3f} goals {:.3f}] | "
+        "sim {:.2f} s, wall {:.2f} s, rtf {:.2f} | late {}, dropped {} | threads {}",
+        world.size(), world.count(AgentKind::Virtual), world.count(AgentKind::Tracked),
+        world.count(AgentKind::Remote), tick_ms_sum_ / n, tick_ms_max_, phase_sum_.spawn / n,
+        phase_sum_.grid / n, phase_sum_.groups / n, phase_sum_.forces / n, phase_sum_.integrate / n,
+        phase_sum_.goals / n, world.time(), seconds_between(run_start_, now), rtf, totals.late,
+        totals.dropped, world.thread_count());
+  }
+
+  Clock::time_point run_start_;
+  Clock::duration interval_;
+  Clock::time_point interval_start_;
+  Clock::time_point next_report_;
+  double interval_sim_start_ = 0.0;
+  uint64_t ticks_ = 0;
+  double tick_ms_sum_ = 0.0;
+  double tick_ms_max_ = 0.0;
+  TickProfile phase_sum_;
+};
+
+void log_summary(const World& world, const RunTotals& totals, double wall_s) {
+  const double mean_ms =
+      totals.ticks > 0 ? totals.tick_ms / static_cast<double>(totals.ticks) : 0.0;
+  spdlog::info(
+      "summary: ticks {}, simulated {:.3f} s, wall {:.3f} s, mean tick {:.3f} ms, agents {}, "
+      "late {}, dropped {}",
+      totals.ticks, world.time(), wall_s, mean_ms, world.size(), totals.late, totals.dropped);
+  const auto& stats = world.stats();
+  spdlog::info("world: spawned {}, despawned {}, arrived {}, rejected inputs {}, wall clamps {}",
+               stats.spawned, stats.despawned, stats.arrived, stats.rejected_inputs,
+               stats.wall_clamps);
+}
+
+// ---- Main loop ----------------------------------------------------------------------------
+
+bool limits_reached(const Options& options, const RunTotals& totals, Clock::time_point start) {
+  if (options.ticks > 0 && totals.ticks >= options.ticks) return true;
+  if (options.seconds > 0.0 && seconds_between(start, Clock::now()) >= options.seconds) return true;
+  return false;
+}
+
+RunTotals run_loop(World& world, const Options& options) {
+  const Clock::time_point start = Clock::now();
+  TickSchedule schedule{start, world.scene().sim.dt};
+  StatusReporter reporter{start, options.status_interval};
+  const Clock::duration late_tolerance = schedule.tolerance(kLateToleranceTicks);
+  RunTotals totals;
+  int burst = 0;  // ticks run back-to-back since the last sleep
+
+  while (!stop_requested() && !limits_reached(options, totals, start)) {
+    if (!options.as_fast_as_possible) {
+      const Clock::time_point deadline = schedule.deadline();
+      const Clock::time_point now = Clock::now();
+      if (now < deadline) {
+        // Loop again after waking: a signal or the --seconds limit may have come meanwhile.
+        std::this_thread::sleep_until(deadline);
+        burst = 0;
+        continue;
+      }
+      if (burst >= kMaxCatchUpTicks) {
+        const uint64_t dropped = schedule.drop_backlog(now);
+        spdlog::debug("{:.1f} ms behind after {} catch-up ticks: dropping {} ticks",
+                      ms_between(deadline, now), burst, dropped);
+        totals.dropped += dropped;
+        burst = 0;
+        continue;
+      }
+      if (now - deadline > late_tolerance) ++totals.late;
+    }
+
+    const Clock::time_point tick_start = Clock::now();
+    world.step();
+    const Clock::time_point tick_end = Clock::now();
+    const double tick_ms = ms_between(tick_start, tick_end);
+
+    schedule.advance();
+    ++burst;
+    ++totals.ticks;
+    totals.tick_ms += tick_ms;
+    reporter.record_tick(tick_ms, world.profile());
+    reporter.maybe_report(tick_end, world, totals);
+  }
+
+  if (stop_requested()) {
+    spdlog::info("stopping on signal {}", static_cast<int>(g_stop_signal));
+  }
+  return totals;
+}
+
+int run(const Options& options) {
+  const auto scene = load_scene(options.scene);
+  if (!scene) return kExitSceneError;
+
+  auto world = World::create(*scene, throng::sim::WorldOptions{options.threads});
+  if (!world) {
+    spdlog::error("cannot create the world: {}", world.error().message);
+    return kExitWorldError;
+  }
+  const double dt = world->scene().sim.dt;
+  if (!(dt > 0.0) || !std::isfinite(dt)) {  // the schedule divides by dt
+    spdlog::error("cannot run scene '{}': timestep {} s is not a positive number", scene->name, dt);
+    return kExitWorldError;
+  }
+
+  spdlog::info("running: {} agents, dt {:.5f} s ({:.1f} Hz), {} threads, {}", world->size(), dt,
+               1.0 / dt, world->thread_count(),
+               options.as_fast_as_possible ? "as fast as possible" : "real time");
+  const Clock::time_point start = Clock::now();
+  const RunTotals totals = run_loop(*world, options);
+  log_summary(*world, totals, seconds_between(start, Clock::now()));
+  return kExitOk;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  // Before anything slow (loading, building fields): an early Ctrl-C must stop cleanly too.
+  install_signal_handlers();
+
+  CLI::App app{"Throng crowd-simulation server"};
+  Options options;
+  add_options(app, options);
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    configure_logging(options.log_level);
+    return run(options);
+  } catch (const std::exception& e) {
+    // Nothing should throw here; if something does, say what instead of calling terminate.
+    spdlog::critical("unexpected error: {}", e.what());
+    return kExitUnexpected;
+  }
+}

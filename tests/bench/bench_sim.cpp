@@ -1,0 +1,171 @@
+// throng-bench-sim: cost of one simulation step, per agent.
+//
+//   BM_Crossing/N/T  the standard peer benchmark: N agents on a jittered grid filling a square
+//                    of side sqrt(2N) m (0.5 agents/m^2), each heading for the point opposite
+//                    the centre, radius 0.3 m, dt 1/60 s, 20 warm-up steps, then timed steps.
+//   BM_Plaza/N/T     content/scenes/plaza.json tiled to hold N agents at the plaza's own
+//                    density, with its walls, obstacles, navigation fields and groups.
+//
+// Counters: agent_steps_per_s and ns_per_agent_step (wall-clock: the step is multi-threaded).
+// Each run steps a fixed number of times so that every N is measured over the same stretch
+// of the scenario (agents approach the centre as the crossing goes on).
+
+#include <benchmark/benchmark.h>
+
+#include <cmath>
+#include <cstdio>
+#include <string>
+
+#include "throng/scene/scene_loader.hpp"
+#include "throng/sim/world.hpp"
+
+using namespace throng::sim;
+
+namespace {
+
+constexpr int kWarmup = 20;
+
+int64_t timed_steps(int64_t n) {
+  if (n <= 1000) return 600;
+  if (n <= 10000) return 200;
+  if (n <= 100000) return 60;
+  return 30;
+}
+
+// Deterministic jitter in [-0.5, 0.5) from an index (no std:: distribution: same on every
+// platform, so every library measured gets the same start positions).
+float jitter(uint64_t i) {
+  uint64_t z = i * 0x9E3779B97F4A7C15ull;
+  z = (z ^ (z >> 30)) * 0xBF58476D1CE4E5B9ull;
+  z ^= z >> 31;
+  return static_cast<float>(z >> 40) / static_cast<float>(1ull << 24) - 0.5f;
+}
+
+World crossing_world(int64_t n, unsigned threads) {
+  const float side = std::sqrt(2.0f * static_cast<float>(n));
+  const float half = 0.5f * side;
+  SceneDesc s;
+  s.name = "crossing";
+  s.bounds = {{-half - 2.0f, -half - 2.0f}, {half + 2.0f, half + 2.0f}};
+  auto w = World::create(s, WorldOptions{threads});
+  if (!w) {
+    std::fprintf(stderr, "crossing: %s\n", w.error().message.c_str());
+    std::abort();
+  }
+  const auto per_row = static_cast<int64_t>(std::ceil(std::sqrt(static_cast<double>(n))));
+  const float spacing = side / static_cast<float>(per_row);  // sqrt(2) m
+  for (int64_t i = 0; i < n; ++i) {
+    const float gx = static_cast<float>(i % per_row), gy = static_cast<float>(i / per_row);
+    const Vec2 p{-half + (gx + 0.5f + 0.5f * jitter(2 * i)) * spacing,
+                 -half + (gy + 0.5f + 0.5f * jitter(2 * i + 1)) * spacing};
+    const GroupId g = *w->create_group(kNoPlan);
+    AgentSpawn a;
+    a.position = p;
+    a.radius = 0.3f;
+    a.group = g;
+    if (!w->spawn(a).ok() || !w->set_group_target(g, {-p.x, -p.y}).ok()) std::abort();
+  }
+  return std::move(*w);
+}
+
+SceneDesc tiled_plaza(int64_t n) {
+  auto loaded =
+      throng::scene::load_scene_file(std::string(THRONG_SOURCE_DIR) + "/content/scenes/plaza.json");
+  if (!loaded) {
+    std::fprintf(stderr, "plaza: %s\n", loaded.error().message.c_str());
+    std::abort();
+  }
+  const SceneDesc& tile = *loaded;
+  uint64_t per_tile = 0;
+  for (const auto& sp : tile.spawners) per_tile += sp.initial;
+  const auto k = static_cast<int>(
+      std::ceil(std::sqrt(static_cast<double>(n) / static_cast<double>(per_tile))));
+  const float w = tile.bounds.width(), h = tile.bounds.height();
+  const double scale = static_cast<double>(n) / (static_cast<double>(per_tile) * k * k);
+  SceneDesc s = tile;
+  s.name = "plaza-tiled";
+  s.walls.clear();
+  s.goals.clear();
+  s.plans.clear();
+  s.spawners.clear();
+  s.bounds = {tile.bounds.min,
+              {tile.bounds.min.x + w * static_cast<float>(k),
+               tile.bounds.min.y + h * static_cast<float>(k)}};
+  int64_t placed = 0;
+  for (int ty = 0; ty < k; ++ty) {
+    for (int tx = 0; tx < k; ++tx) {
+      const Vec2 off{w * static_cast<float>(tx), h * static_cast<float>(ty)};
+      const auto goal0 = static_cast<uint32_t>(s.goals.size());
+      const auto plan0 = static_cast<uint32_t>(s.plans.size());
+      for (const auto& wall : tile.walls) s.walls.push_back({wall.a + off, wall.b + off});
+      for (GoalDesc g : tile.goals) {
+        g.area.rect.min = g.area.rect.min + off;
+        g.area.rect.max = g.area.rect.max + off;
+        g.area.center = g.area.center + off;
+        g.field_bounds = Rect{tile.bounds.min + off, tile.bounds.max + off};  // this tile only
+        s.goals.push_back(g);
+      }
+      for (PlanDesc p : tile.plans) {
+        for (auto& gi : p.goals) gi += goal0;
+        s.plans.push_back(p);
+      }
+      for (SpawnerDesc sp : tile.spawners) {
+        sp.area.rect.min = sp.area.rect.min + off;
+        sp.area.rect.max = sp.area.rect.max + off;
+        sp.area.center = sp.area.center + off;
+        sp.plan += plan0;
+        sp.initial = static_cast<uint32_t>(std::llround(sp.initial * scale));
+        placed += sp.initial;
+        s.spawners.push_back(sp);
+      }
+    }
+  }
+  // Rounding: put the difference on the last spawner so the world holds exactly n agents.
+  s.spawners.back().initial =
+      static_cast<uint32_t>(static_cast<int64_t>(s.spawners.back().initial) + n - placed);
+  return s;
+}
+
+void run_steps(benchmark::State& state, World& w) {
+  w.step(kWarmup);
+  for (auto _ : state) w.step();
+  const auto n = static_cast<double>(w.size());
+  state.counters["agents"] = n;
+  state.counters["threads"] = w.thread_count();
+  state.counters["agent_steps_per_s"] =
+      benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
+  state.counters["ns_per_agent_step"] = benchmark::Counter(
+      n / 1e9, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  const TickProfile& p = w.profile();
+  state.counters["last_grid_ms"] = p.grid;
+  state.counters["last_forces_ms"] = p.forces;
+  state.counters["last_integrate_ms"] = p.integrate;
+}
+
+void BM_Crossing(benchmark::State& state) {
+  World w = crossing_world(state.range(0), static_cast<unsigned>(state.range(1)));
+  run_steps(state, w);
+}
+
+void BM_Plaza(benchmark::State& state) {
+  auto w = World::create(tiled_plaza(state.range(0)),
+                         WorldOptions{static_cast<unsigned>(state.range(1))});
+  if (!w) {
+    state.SkipWithError(w.error().message.c_str());
+    return;
+  }
+  run_steps(state, *w);
+}
+
+void sizes(benchmark::internal::Benchmark* b) {
+  for (int64_t n : {1000, 10000, 100000, 250000})
+    for (int64_t t : {1, 2}) b->Args({n, t})->Iterations(timed_steps(n));
+  b->Unit(benchmark::kMillisecond)->UseRealTime();
+}
+
+}  // namespace
+
+BENCHMARK(BM_Crossing)->Apply(sizes);
+BENCHMARK(BM_Plaza)->Apply(sizes);
+
+BENCHMARK_MAIN();

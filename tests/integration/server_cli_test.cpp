@@ -1,0 +1,303 @@
+// Runs the real throng-server executable: exit codes, the summary line, error messages for
+// bad scenes, and clean shutdown on signals. Every child runs in a temp dir of its own (so it
+// can never write into the repository) and under a deadline after which it is killed, so a
+// hung server fails the test instead of hanging it.
+
+#include <fcntl.h>
+#include <poll.h>
+#include <signal.h>
+#include <sys/types.h>
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <cerrno>
+#include <chrono>
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <stdexcept>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include <gtest/gtest.h>
+
+namespace {
+
+namespace fs = std::filesystem;
+using Clock = std::chrono::steady_clock;
+using namespace std::chrono_literals;
+
+// Generous for a healthy run, even under sanitizers; only a hang should ever reach them.
+constexpr auto kRunTimeout = 120s;
+
+const fs::path kSourceDir{THRONG_SOURCE_DIR};
+
+struct RunResult {
+  int exit_code = -1;   // valid when exited
+  bool exited = false;  // false: killed by a signal (ours after a timeout, or a crash)
+  int term_signal = 0;
+  bool timed_out = false;
+  std::string output;  // stdout and stderr, interleaved
+};
+
+// A child process whose stdout and stderr go to one pipe that the test reads.
+class ServerProcess {
+public:
+  ServerProcess(const std::vector<std::string>& args, const fs::path& cwd) {
+    int fds[2];
+    if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe2 failed");
+    // Build argv before fork: after fork only async-signal-safe calls are allowed.
+    std::vector<std::string> all{THRONG_SERVER_EXE};
+    all.insert(all.end(), args.begin(), args.end());
+    std::vector<char*> argv;
+    for (auto& a : all) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    const std::string dir = cwd.string();
+
+    pid_ = fork();
+    if (pid_ < 0) throw std::runtime_error("fork failed");
+    if (pid_ == 0) {
+      dup2(fds[1], STDOUT_FILENO);
+      dup2(fds[1], STDERR_FILENO);
+      if (chdir(dir.c_str()) != 0) _exit(126);
+      execv(argv[0], argv.data());
+      _exit(127);
+    }
+    close(fds[1]);
+    fd_ = fds[0];
+  }
+
+  ServerProcess(const ServerProcess&) = delete;
+  ServerProcess& operator=(const ServerProcess&) = delete;
+
+  ~ServerProcess() {
+    if (pid_ > 0 && !reaped_) {
+      kill(pid_, SIGKILL);
+      waitpid(pid_, nullptr, 0);
+    }
+    if (fd_ >= 0) close(fd_);
+  }
+
+  // Reads output until the child closes its end (it exited) or `until`; true on EOF.
+  bool read_until(Clock::time_point until) {
+    while (fd_ >= 0) {
+      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
+      if (left.count() <= 0) return false;
+      pollfd p{fd_, POLLIN, 0};
+      const int ready = poll(&p, 1, static_cast<int>(left.count()));
+      if (ready == 0) return false;
+      if (ready < 0 && errno == EINTR) continue;
+      char buf[4096];
+      const ssize_t n = ready > 0 ? read(fd_, buf, sizeof buf) : -1;
+      if (n < 0 && errno == EINTR) continue;
+      if (n <= 0) {  // EOF, or an error that leaves nothing more to read
+        close(fd_);
+        fd_ = -1;
+        break;
+      }
+      output_.append(buf, static_cast<size_t>(n));
+    }
+    return true;
+  }
+
+  // Reads until `needle` appears in the output, EOF, or `until`; true if it appeared.
+  bool wait_for_output(const std::string& needle, Clock::time_point until) {
+    while (output_.find(needle) == std::string::npos) {
+      if (fd_ < 0 || Clock::now() >= until) return false;
+      read_until(std::min(until, Clock::now() + 50ms));
+    }
+    return true;
+  }
+
+  void send_signal(int sig) const { kill(pid_, sig); }
+
+  // Waits for the child to exit, killing it once `timeout` has passed.
+  RunResult wait(std::chrono::milliseconds timeout) {
+    RunResult r;
+    const auto until = Clock::now() + timeout;
+    if (!read_until(until)) {
+      r.timed_out = true;
+      kill(pid_, SIGKILL);
+    }
+    int status = 0;
+    // After EOF the child has closed its output; it exits momentarily. Bound that too.
+    while (waitpid(pid_, &status, WNOHANG) == 0) {
+      if (Clock::now() > until + 5s) {
+        r.timed_out = true;
+        kill(pid_, SIGKILL);
+        waitpid(pid_, &status, 0);
+        break;
+      }
+      std::this_thread::sleep_for(10ms);
+    }
+    reaped_ = true;
+    r.exited = WIFEXITED(status);
+    if (r.exited) r.exit_code = WEXITSTATUS(status);
+    if (WIFSIGNALED(status)) r.term_signal = WTERMSIG(status);
+    r.output = output_;
+    return r;
+  }
+
+private:
+  pid_t pid_ = -1;
+  int fd_ = -1;
+  bool reaped_ = false;
+  std::string output_;
+};
+
+// The number after `key` in the summary line, or -1 when there is no summary or no key.
+// (Plain string search: GCC 12 reports false maybe-uninitialized errors inside std::regex
+// under -O2 with sanitizers, which the asan preset turns into build failures.)
+double summary_value(const std::string& output, const std::string& key) {
+  const size_t line = output.find("summary: ");
+  if (line == std::string::npos) return -1;
+  const size_t end = output.find('\n', line);
+  const size_t at = output.find(key, line);
+  if (at == std::string::npos || at > end) return -1;
+  return std::strtod(output.c_str() + at + key.size(), nullptr);
+}
+
+long summary_ticks(const std::string& output) {
+  return static_cast<long>(summary_value(output, "summary: ticks "));
+}
+
+// Wall seconds of the run loop reported by the summary line, or -1.
+double summary_wall_s(const std::string& output) {
+  return summary_value(output, ", wall ");
+}
+
+class ServerCliTest : public ::testing::Test {
+protected:
+  void SetUp() override {
+    std::string pattern = (fs::temp_directory_path() / "throng-server-test-XXXXXX").string();
+    ASSERT_NE(mkdtemp(pattern.data()), nullptr) << "mkdtemp failed";
+    tmp_ = pattern;
+  }
+  void TearDown() override {
+    std::error_code ec;
+    if (!tmp_.empty()) fs::remove_all(tmp_, ec);
+  }
+
+  RunResult run(const std::vector<std::string>& args,
+                std::chrono::milliseconds timeout = kRunTimeout) {
+    ServerProcess p{args, tmp_};
+    return p.wait(timeout);
+  }
+
+  fs::path write_file(const std::string& name, const std::string& text) const {
+    const fs::path path = tmp_ / name;
+    std::ofstream{path} << text;
+    return path;
+  }
+
+  static std::string scene(const std::string& name) {
+    return (kSourceDir / "content" / "scenes" / name).string();
+  }
+
+  fs::path tmp_;
+};
+
+// Exited by itself, in time, with a code (any code when `code` is -1).
+::testing::AssertionResult exited_with(const RunResult& r, int code) {
+  if (r.timed_out) return ::testing::AssertionFailure() << "timed out, killed\n" << r.output;
+  if (!r.exited) {
+    return ::testing::AssertionFailure() << "killed by signal " << r.term_signal << "\n"
+                                         << r.output;
+  }
+  if (code >= 0 && r.exit_code != code) {
+    return ::testing::AssertionFailure()
+           << "exit code " << r.exit_code << ", expected " << code << "\n"
+           << r.output;
+  }
+  return ::testing::AssertionSuccess();
+}
+
+::testing::AssertionResult exited_ok(const RunResult& r) {
+  return exited_with(r, 0);
+}
+
+TEST_F(ServerCliTest, DefaultScenePlazaFromAnyDirectoryRunsExactTicks) {
+  // No --scene: the default path resolves through the source tree although cwd is a temp dir.
+  const RunResult r = run({"--ticks", "120", "--as-fast-as-possible"});
+  ASSERT_TRUE(exited_ok(r));
+  EXPECT_EQ(summary_ticks(r.output), 120) << r.output;
+  EXPECT_NE(r.output.find("plaza.json"), std::string::npos) << r.output;
+}
+
+TEST_F(ServerCliTest, CorridorRunsExactTicks) {
+  const RunResult r = run({"--scene", scene("corridor.json"), "--ticks", "120",
+                           "--as-fast-as-possible", "--threads", "2"});
+  ASSERT_TRUE(exited_ok(r));
+  EXPECT_EQ(summary_ticks(r.output), 120) << r.output;
+}
+
+TEST_F(ServerCliTest, BrokenSceneNamesFileAndJsonPathAndExits2) {
+  const fs::path broken =
+      write_file("broken_scene.json", R"({"bounds": {"min": [0,0], "max": "oops"}})");
+  const RunResult r = run({"--scene", broken.string(), "--ticks", "1", "--as-fast-as-possible"});
+  ASSERT_TRUE(exited_with(r, 2));
+  EXPECT_NE(r.output.find("broken_scene.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("/bounds/max"), std::string::npos) << r.output;
+  EXPECT_EQ(summary_ticks(r.output), -1) << r.output;
+}
+
+TEST_F(ServerCliTest, MissingSceneFileFailsWithClearMessage) {
+  const std::string missing = (tmp_ / "no_such_scene.json").string();
+  const RunResult r = run({"--scene", missing, "--ticks", "1", "--as-fast-as-possible"});
+  ASSERT_TRUE(exited_with(r, 2));
+  EXPECT_NE(r.output.find("no_such_scene.json"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("not found"), std::string::npos) << r.output;
+}
+
+TEST_F(ServerCliTest, BadCommandLineFailsWithoutRunning) {
+  for (const auto& args : std::vector<std::vector<std::string>>{{"--no-such-flag"},
+                                                                {"--ticks", "many"},
+                                                                {"--ticks", "-3"},
+                                                                {"--status-interval", "0"}}) {
+    const RunResult r = run(args, 30s);
+    ASSERT_TRUE(exited_with(r, -1)) << args[0];
+    EXPECT_NE(r.exit_code, 0) << args[0] << "\n" << r.output;
+    EXPECT_EQ(summary_ticks(r.output), -1) << r.output;
+  }
+  const RunResult help = run({"--help"}, 30s);
+  ASSERT_TRUE(exited_ok(help));
+  EXPECT_NE(help.output.find("--as-fast-as-possible"), std::string::npos) << help.output;
+}
+
+// A real-time run stopped by a signal: finish the tick, print the summary, exit 0, promptly.
+void expect_stops_on(int sig, const fs::path& cwd) {
+  ServerProcess p{{"--status-interval", "0.5"}, cwd};
+  // Wait for the loop to start (loading may be slow under sanitizers), then let it run.
+  ASSERT_TRUE(p.wait_for_output("running:", Clock::now() + kRunTimeout)) << "never started";
+  std::this_thread::sleep_for(1500ms);
+  p.send_signal(sig);
+  const auto sent = Clock::now();
+  const RunResult r = p.wait(10s);
+  const double stop_s = std::chrono::duration<double>(Clock::now() - sent).count();
+  ASSERT_TRUE(exited_ok(r));
+  EXPECT_LT(stop_s, 2.5) << r.output;
+  EXPECT_GT(summary_ticks(r.output), 0) << r.output;
+  EXPECT_NE(r.output.find("(virtual "), std::string::npos) << "no status line\n" << r.output;
+}
+
+TEST_F(ServerCliTest, SigintStopsRealTimeRunCleanly) {
+  expect_stops_on(SIGINT, tmp_);
+}
+
+TEST_F(ServerCliTest, SigtermStopsRealTimeRunCleanly) {
+  expect_stops_on(SIGTERM, tmp_);
+}
+
+TEST_F(ServerCliTest, SecondsLimitEndsRealTimeRun) {
+  const RunResult r = run({"--seconds", "1"});
+  ASSERT_TRUE(exited_ok(r));
+  EXPECT_GT(summary_ticks(r.output), 0) << r.output;
+  // The loop checks the limit between ticks, so it ends within about a tick of 1 s.
+  const double wall_s = summary_wall_s(r.output);
+  EXPECT_GE(wall_s, 1.0) << r.output;
+  EXPECT_LT(wall_s, 1.5) << r.output;
+}
+
+}  // namespace
