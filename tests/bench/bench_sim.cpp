@@ -157,15 +157,31 @@ void BM_Plaza(benchmark::State& state) {
   run_steps(state, *w);
 }
 
-void sizes(benchmark::internal::Benchmark* b) {
-  for (int64_t n : {1000, 10000, 100000, 250000})
-    for (int64_t t : {1, 2}) b->Args({n, t})->Iterations(timed_steps(n));
-  b->Unit(benchmark::kMillisecond)->UseRealTime();
+// One registration per (N, threads): Iterations() applies to a whole registration.
+void register_all() {
+  for (int64_t n : {1000, 10000, 100000, 250000}) {
+    for (int64_t t : {1, 2}) {
+      benchmark::RegisterBenchmark("BM_Crossing", BM_Crossing)
+          ->Args({n, t})
+          ->Iterations(timed_steps(n))
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+      benchmark::RegisterBenchmark("BM_Plaza", BM_Plaza)
+          ->Args({n, t})
+          ->Iterations(timed_steps(n))
+          ->Unit(benchmark::kMillisecond)
+          ->UseRealTime();
+    }
+  }
 }
 
 }  // namespace
 
-BENCHMARK(BM_Crossing)->Apply(sizes);
-BENCHMARK(BM_Plaza)->Apply(sizes);
-
-BENCHMARK_MAIN();
+int main(int argc, char** argv) {
+  register_all();
+  benchmark::Initialize(&argc, argv);
+  if (benchmark::ReportUnrecognizedArguments(argc, argv)) return 1;
+  benchmark::RunSpecifiedBenchmarks();
+  benchmark::Shutdown();
+  return 0;
+}

@@ -60,13 +60,16 @@ inline Force2 agent_agent_force(const PairConsts& p, float dx, float dy, float d
   // |Delta v_ji| (agents already at rest). A lock happens short of contact, where Helbing's
   // g() is zero, so the fixed term reaches as far as the social term:
   // g_slide = max(g, B exp(min(overlap, 0)/B)). See docs/simulation.md.
+  // Written as arithmetic on 0/1 factors rather than branches or selects, so that GCC
+  // vectorises the neighbour loop instead of predicating it.
   const float dvt_orig = dvx * tx + dvy * ty;  // Delta v^t_ji = (v_j - v_i) . t_ij
-  const float small = p.fix_tangential ? dvt_orig * dvt_orig : dvx * dvx + dvy * dvy;
-  const bool fix = p.fix & (small <= p.eps2);
+  const float ft = p.fix_tangential ? 1.0f : 0.0f;
+  const float small = ft * (dvt_orig * dvt_orig) + (1.0f - ft) * (dvx * dvx + dvy * dvy);
+  const float fm = static_cast<float>(p.fix & (small <= p.eps2));
   const float ux = p.upsilon * ey, uy = -p.upsilon * ex;
-  const float ext = p.B * (overlap < 0.0f ? e : 1.0f);
-  const float dvt = fix ? (ux * tx + uy * ty) : dvt_orig;
-  const float g_slide = fix ? (g > ext ? g : ext) : g;
+  const float ext = p.B * (e < 1.0f ? e : 1.0f);  // B exp(min(overlap, 0)/B)
+  const float dvt = dvt_orig + fm * ((ux * tx + uy * ty) - dvt_orig);
+  const float g_slide = g + fm * ((g > ext ? g : ext) - g);
   const float tangential = p.kappa * g_slide * dvt;
   return {normal * nx + tangential * tx, normal * ny + tangential * ty};
 }

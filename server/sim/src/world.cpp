@@ -50,6 +50,7 @@ namespace {
 constexpr uint32_t kInvalid = UINT32_MAX;
 constexpr float kMaxExternalSpeed = 15.0f;  // m/s; faster "people" are tracking errors
 constexpr float kArriveDistance = 0.3f;     // m; a group's point target counts as reached
+constexpr size_t kLanes = 8;                // pair-force loops run in whole vectors of this
 
 using Clock = std::chrono::steady_clock;
 double ms_since(Clock::time_point t0) {
@@ -72,12 +73,18 @@ struct Group {
   std::array<uint32_t, kMaxGroupSize> members{};  // slots
 };
 
-// Per-group values derived at the start of each tick's forces phase.
+// What the forces phase reads of an agent's group, derived each tick by the groups phase:
+// one 32-byte record per group, so an agent's group costs one cache line, not a walk
+// through the (large, cold) Group.
 struct GroupFrame {
-  std::vector<float> cx, cy;     // centre of mass of live members
-  std::vector<uint32_t> n;       // live members
-  std::vector<uint32_t> leader;  // dense index of the leader, or kInvalid
+  float cx, cy;     // centre of mass of live members
+  float tx, ty;     // target point (Goal, Direct)
+  uint32_t n;       // live members
+  uint32_t leader;  // dense index of the leader, or kInvalid
+  uint32_t goal;    // current goal (Goal)
+  NavMode mode;
 };
+static_assert(sizeof(GroupFrame) == 32);
 
 // Spatial hash for placing new agents without overlap.
 class Placement {
@@ -163,7 +170,7 @@ struct World::Impl {
   // ---- groups ----
   std::vector<Group> groups;
   std::vector<GroupId> free_groups;
-  GroupFrame gframe;
+  std::vector<GroupFrame> gframe;
   size_t live_groups = 0;
 
   // ---- grid ----
@@ -585,10 +592,7 @@ struct World::Impl {
   // ---- groups --------------------------------------------------------------------------------
   void phase_groups() {
     const size_t ng = groups.size();
-    gframe.cx.resize(ng);
-    gframe.cy.resize(ng);
-    gframe.n.resize(ng);
-    gframe.leader.resize(ng);
+    gframe.resize(ng);
     pool.parallel_for(
         ng,
         [&](size_t b, size_t e) {
@@ -604,10 +608,15 @@ struct World::Impl {
                 ++n;
               }
             }
-            gframe.n[g] = n;
-            gframe.cx[g] = n ? sx / static_cast<float>(n) : 0.0f;
-            gframe.cy[g] = n ? sy / static_cast<float>(n) : 0.0f;
-            gframe.leader[g] = gr.alive && gr.leader.valid() ? dense(gr.leader) : kInvalid;
+            GroupFrame& f = gframe[g];
+            f.n = n;
+            f.cx = n ? sx / static_cast<float>(n) : 0.0f;
+            f.cy = n ? sy / static_cast<float>(n) : 0.0f;
+            f.leader = gr.alive && gr.leader.valid() ? dense(gr.leader) : kInvalid;
+            f.tx = gr.target.x;
+            f.ty = gr.target.y;
+            f.goal = gr.goal;
+            f.mode = gr.mode;
           }
         },
         1024);
@@ -616,9 +625,8 @@ struct World::Impl {
   // ---- forces --------------------------------------------------------------------------------
   // Desired direction and speed of virtual agent i, and the v0 its speed cap is based on.
   void desire(uint32_t i, float& ex, float& ey, float& speed, float& v0_eff) const {
-    const GroupId g = group[i];
-    const Group& gr = groups[g];
-    const uint32_t leader = gframe.leader[g];
+    const GroupFrame& gr = gframe[group[i]];
+    const uint32_t leader = gr.leader;
     ex = ey = 0.0f;
     speed = v0_eff = v0[i];
     if (leader != kInvalid && leader != i) {
@@ -638,7 +646,7 @@ struct World::Impl {
     if (gr.mode == NavMode::Stand) return;
     const Vec2 p{px[i], py[i]};
     Vec2 dir{0, 0};
-    const Vec2 to = gr.target - p;
+    const Vec2 to = Vec2{gr.tx, gr.ty} - p;
     const float d = length(to);
     if (gr.mode == NavMode::Goal) {
       const GoalDesc& goal = scene.goals[gr.goal];
@@ -655,14 +663,18 @@ struct World::Impl {
     ey = dir.y;
   }
 
+  // Scratch of the forces phase, one per thread: the 3x3 block of a cell (x..idx), and per
+  // agent the candidates within the cut-off (sel, g*) and their pair forces (fx, fy).
   struct Candidates {
-    std::vector<float> x, y, vx, vy, r, fx, fy;
-    std::vector<uint32_t> idx;
+    std::vector<float> x, y, vx, vy, r, gx, gy, gvx, gvy, gr, fx, fy;
+    std::vector<uint32_t> idx, sel;
     size_t n = 0;
     void reserve(size_t k) {
+      k += kLanes;  // room for the padding
       if (x.size() >= k) return;
-      for (auto* v : {&x, &y, &vx, &vy, &r, &fx, &fy}) v->resize(k);
+      for (auto* v : {&x, &y, &vx, &vy, &r, &gx, &gy, &gvx, &gvy, &gr, &fx, &fy}) v->resize(k);
       idx.resize(k);
+      sel.resize(k);
     }
   };
 
@@ -705,39 +717,77 @@ struct World::Impl {
       const float pxi = px[i], pyi = py[i], vxi = vx[i], vyi = vy[i], ri = rad[i];
       const ForceParams& p = fp;
       const PairConsts pc(fp);
-      // Vectorised: each lane writes its own pair force; the sum below runs in a fixed order.
-      float* __restrict fx = cand.fx.data();
-      float* __restrict fy = cand.fy.data();
+      // Pass 1: keep the candidates within the cut-off (about a third of the 3x3 block), in
+      // block order, branch-free.
+      const size_t kn = cand.n;
       const float* __restrict cxs = cand.x.data();
       const float* __restrict cys = cand.y.data();
-      const float* __restrict cvx = cand.vx.data();
-      const float* __restrict cvy = cand.vy.data();
-      const float* __restrict cr = cand.r.data();
       const uint32_t* __restrict cidx = cand.idx.data();
-      const size_t kn = cand.n;
-#pragma GCC ivdep
+      uint32_t* __restrict sel = cand.sel.data();
+      size_t m_near = 0;
       for (size_t q = 0; q < kn; ++q) {
         const float dx = pxi - cxs[q], dy = pyi - cys[q];
+        sel[m_near] = static_cast<uint32_t>(q);
+        m_near += static_cast<size_t>((dx * dx + dy * dy < cut2) & (cidx[q] != i));
+      }
+      // Pass 2: gather them, padded to a whole vector with bodies far enough to give exactly
+      // zero force, but not so far that the social term becomes a (slow) denormal.
+      float* __restrict gx = cand.gx.data();
+      float* __restrict gy = cand.gy.data();
+      float* __restrict gvx = cand.gvx.data();
+      float* __restrict gvy = cand.gvy.data();
+      float* __restrict gr_ = cand.gr.data();
+      for (size_t u = 0; u < m_near; ++u) {
+        const uint32_t q = sel[u];
+        gx[u] = cxs[q];
+        gy[u] = cys[q];
+        gvx[u] = cand.vx[q];
+        gvy[u] = cand.vy[q];
+        gr_[u] = cand.r[q];
+      }
+      const size_t mp = (m_near + kLanes - 1) / kLanes * kLanes;
+      for (size_t u = m_near; u < mp; ++u) {
+        gx[u] = pxi + 2.0f * fp.cutoff;
+        gy[u] = pyi;
+        gvx[u] = gvy[u] = gr_[u] = 0.0f;
+      }
+      // Pass 3, vectorised: each lane writes its own pair force; the sum below runs in a
+      // fixed order.
+      float* __restrict fx = cand.fx.data();
+      float* __restrict fy = cand.fy.data();
+#pragma GCC ivdep
+      for (size_t u = 0; u < mp; ++u) {
+        const float dx = pxi - gx[u], dy = pyi - gy[u];
         const float d2 = dx * dx + dy * dy;
         // A 0/1 factor, not a branch: GCC would otherwise predicate the whole force on it.
-        const float valid = static_cast<float>((d2 < cut2) & (cidx[q] != i));
+        const float valid = static_cast<float>(d2 < cut2);
         // + 1e-8 m^2 instead of a branch: coincident agents get d = 1e-4 m, not a division by 0.
         const float d = std::sqrt(d2 + 1e-8f);
-        const Force2 f = agent_agent_force(pc, dx, dy, d, 1.0f / d, ri + cr[q], cvx[q] - vxi,
-                                           cvy[q] - vyi, ex, ey);
-        fx[q] = f.x * valid;
-        fy[q] = f.y * valid;
+        const Force2 f = agent_agent_force(pc, dx, dy, d, 1.0f / d, ri + gr_[u], gvx[u] - vxi,
+                                           gvy[u] - vyi, ex, ey);
+        fx[u] = f.x * valid;
+        fy[u] = f.y * valid;
+      }
+      // Sum in kLanes partial sums, then the partials in order: a fixed order that the
+      // compiler can still vectorise (it may not reorder a plain float sum, and a chain of
+      // dependent scalar adds costs 4 cycles each).
+      float lx[kLanes] = {}, ly[kLanes] = {};
+      for (size_t u = 0; u < mp; u += kLanes) {
+        for (size_t l = 0; l < kLanes; ++l) {
+          lx[l] += fx[u + l];
+          ly[l] += fy[u + l];
+        }
       }
       float sx = 0.0f, sy = 0.0f;
-      for (size_t q = 0; q < kn; ++q) {
-        sx += fx[q];
-        sy += fy[q];
+      for (size_t l = 0; l < kLanes; ++l) {
+        sx += lx[l];
+        sy += ly[l];
       }
       // Walls: the closest point of each wall within reach of this cell [H2000 eq. 3].
       for (const uint32_t* w = cell_walls.begin(c); w != cell_walls.end(c); ++w) {
-        const Vec2 q = closest_on_segment({pxi, pyi}, {walls.ax[*w], walls.ay[*w]},
-                                          {walls.bx[*w], walls.by[*w]});
-        const float dx = pxi - q.x, dy = pyi - q.y;
+        const Vec2 cp = closest_on_segment({pxi, pyi}, {walls.ax[*w], walls.ay[*w]},
+                                           {walls.bx[*w], walls.by[*w]});
+        const float dx = pxi - cp.x, dy = pyi - cp.y;
         const float d2 = dx * dx + dy * dy;
         if (d2 >= cut2 || d2 < 1e-12f) continue;
         const Force2 f = wall_force(p, dx, dy, std::sqrt(d2), ri, vxi, vyi);
@@ -749,9 +799,10 @@ struct World::Impl {
       float accy = drive.y + sy * inv_mass;
       // Group force [M2010]: gaze, attraction to the centre, repulsion between members.
       const GroupId g = group[i];
-      const uint32_t gn = gframe.n[g];
+      const GroupFrame& gf = gframe[g];
+      const uint32_t gn = gf.n;
       if (gn > 1) {
-        const float tcx = gframe.cx[g] - pxi, tcy = gframe.cy[g] - pyi;
+        const float tcx = gf.cx - pxi, tcy = gf.cy - pyi;
         const Force2 gaze = group_gaze_accel(p, vxi, vyi, tcx, tcy);
         const Force2 att = group_attraction_accel(p, tcx, tcy, gn);
         accx += gaze.x + att.x;

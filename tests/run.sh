@@ -1,0 +1,16 @@
+#!/usr/bin/env bash
+# Builds and runs every test twice: a Release build with warnings as errors, then an
+# AddressSanitizer + UndefinedBehaviorSanitizer build. This is the README's test command
+# (after deploy/install-deps.sh) and what CI runs.
+set -euo pipefail
+cd "$(dirname "$0")/.."
+
+jobs=$(nproc)
+for preset in ci asan; do
+  echo "=== ${preset}: configure and build"
+  cmake --preset "${preset}" >/dev/null
+  cmake --build --preset "${preset}" -j "${jobs}"
+  echo "=== ${preset}: test"
+  ctest --preset "${preset}" -j "${jobs}"
+done
+echo "=== all test configurations passed"
