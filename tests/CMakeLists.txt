@@ -29,6 +29,14 @@ if(THRONG_BUILD_TESTS)
   target_compile_definitions(throng_server_tests PRIVATE
     THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>")
   add_dependencies(throng_server_tests throng-server)
+
+  # The force kernel must stay vectorised (GCC reports which loops it vectorised).
+  if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+    add_test(NAME SimKernelIsVectorised
+             COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/check_vectorised.sh ${CMAKE_CXX_COMPILER}
+                     ${PROJECT_SOURCE_DIR})
+    set_tests_properties(SimKernelIsVectorised PROPERTIES LABELS unit TIMEOUT 300)
+  endif()
 endif()
 
 if(THRONG_BUILD_BENCHMARKS)

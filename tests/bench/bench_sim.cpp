@@ -12,6 +12,7 @@
 
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <cmath>
 #include <cstdio>
 #include <string>
@@ -114,7 +115,7 @@ SceneDesc tiled_plaza(int64_t n) {
         sp.area.rect.max = sp.area.rect.max + off;
         sp.area.center = sp.area.center + off;
         sp.plan += plan0;
-        sp.initial = static_cast<uint32_t>(std::llround(sp.initial * scale));
+        sp.initial = static_cast<uint32_t>(std::floor(sp.initial * scale));
         placed += sp.initial;
         s.spawners.push_back(sp);
       }
@@ -136,10 +137,13 @@ void run_steps(benchmark::State& state, World& w) {
       benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["ns_per_agent_step"] = benchmark::Counter(
       n / 1e9, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
+  // The phases of the last timed tick, to see where a step goes.
   const TickProfile& p = w.profile();
-  state.counters["last_grid_ms"] = p.grid;
-  state.counters["last_forces_ms"] = p.forces;
-  state.counters["last_integrate_ms"] = p.integrate;
+  state.counters["ms_grid"] = p.grid;
+  state.counters["ms_groups"] = p.groups;
+  state.counters["ms_forces"] = p.forces;
+  state.counters["ms_integrate"] = p.integrate;
+  state.counters["ms_goals"] = p.goals + p.spawn;
 }
 
 void BM_Crossing(benchmark::State& state) {

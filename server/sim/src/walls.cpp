@@ -44,12 +44,14 @@ float rect_segment_dist2(const Rect& r, Vec2 a, Vec2 b) {
 }
 
 CellLists build_wall_lists(const WallArrays& walls, Vec2 origin, float cell, uint32_t nx,
-                           uint32_t ny, float reach) {
+                           uint32_t ny, float reach, bool open_border) {
   const size_t cells = size_t{nx} * ny;
   std::vector<std::vector<uint32_t>> per_cell(cells);
   const float reach2 = reach * reach;
   for (uint32_t w = 0; w < walls.size(); ++w) {
     const Vec2 a{walls.ax[w], walls.ay[w]}, b{walls.bx[w], walls.by[w]};
+    const Rect grid{origin, {origin.x + cell * static_cast<float>(nx), origin.y + cell * static_cast<float>(ny)}};
+    if (!open_border && rect_segment_dist2(grid, a, b) > reach * reach) continue;  // elsewhere
     // Only cells inside the segment's bounding box grown by reach can be within reach.
     const auto to_cell = [&](float v, float o, uint32_t n) {
       const float c = std::floor((v - o) / cell);
@@ -61,15 +63,17 @@ CellLists build_wall_lists(const WallArrays& walls, Vec2 origin, float cell, uin
     const uint32_t y1 = to_cell(std::max(a.y, b.y) + reach, origin.y, ny);
     for (uint32_t cy = y0; cy <= y1; ++cy) {
       for (uint32_t cx = x0; cx <= x1; ++cx) {
-        // Border cells also hold agents clamped from outside the bounds: make them infinite
-        // towards the outside so such agents still see the walls.
+        // With an open border, border cells also hold agents clamped from outside the grid:
+        // they extend to infinity outwards so such agents still see the walls.
         Rect r{{origin.x + static_cast<float>(cx) * cell, origin.y + static_cast<float>(cy) * cell},
                {origin.x + static_cast<float>(cx + 1) * cell,
                 origin.y + static_cast<float>(cy + 1) * cell}};
-        if (cx == 0) r.min.x = -1e6f;
-        if (cy == 0) r.min.y = -1e6f;
-        if (cx == nx - 1) r.max.x = 1e6f;
-        if (cy == ny - 1) r.max.y = 1e6f;
+        if (open_border) {
+          if (cx == 0) r.min.x = -1e6f;
+          if (cy == 0) r.min.y = -1e6f;
+          if (cx == nx - 1) r.max.x = 1e6f;
+          if (cy == ny - 1) r.max.y = 1e6f;
+        }
         if (rect_segment_dist2(r, a, b) <= reach2) per_cell[size_t{cy} * nx + cx].push_back(w);
       }
     }

@@ -36,6 +36,8 @@ bool segments_intersect(Vec2 p, Vec2 q, Vec2 a, Vec2 b);
 float rect_segment_dist2(const Rect& r, Vec2 a, Vec2 b);
 
 // Compressed lists: for each cell of a uniform grid, the walls within `reach` of the cell.
+// open_border: the border cells reach to infinity outwards (for grids whose border cells hold
+// everything outside, as the agent grid); otherwise walls away from the grid are left out.
 struct CellLists {
   std::vector<uint32_t> start;  // size cells + 1
   std::vector<uint32_t> items;
@@ -44,6 +46,6 @@ struct CellLists {
 };
 
 CellLists build_wall_lists(const WallArrays& walls, Vec2 origin, float cell, uint32_t nx,
-                           uint32_t ny, float reach);
+                           uint32_t ny, float reach, bool open_border);
 
 }  // namespace throng::sim

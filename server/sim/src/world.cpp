@@ -217,7 +217,7 @@ struct World::Impl {
         return Status::error(ErrorCode::InvalidScene, "wall with a non-finite end point");
       walls.push(w);
     }
-    cell_walls = build_wall_lists(walls, origin, cell, gnx, gny, fp.cutoff);
+    cell_walls = build_wall_lists(walls, origin, cell, gnx, gny, fp.cutoff, /*open_border=*/true);
     cell_start.assign(size_t{gnx} * gny + 1, 0);
 
     for (const auto& plan : scene.plans) {
@@ -424,9 +424,9 @@ struct World::Impl {
                                               centre.y + rng.uniform(-spread, spread)};
         if (!sd.area.contains(p) || !scene.bounds.contains(p)) continue;
         float clear = placed.clearance(p, r);
-        for (uint32_t w = 0; w < walls.size(); ++w) {  // walls: only a spawn-time cost
-          const Vec2 q =
-              closest_on_segment(p, {walls.ax[w], walls.ay[w]}, {walls.bx[w], walls.by[w]});
+        const uint32_t c = cell_at(p.x, p.y);  // walls within the cut-off of p's cell
+        for (const uint32_t* w = cell_walls.begin(c); w != cell_walls.end(c); ++w) {
+          const Vec2 q = closest_on_segment(p, {walls.ax[*w], walls.ay[*w]}, {walls.bx[*w], walls.by[*w]});
           clear = std::min(clear, std::sqrt(dist2(p, q)) - r);
         }
         if (clear > best_clear) {
@@ -755,6 +755,7 @@ struct World::Impl {
       // fixed order.
       float* __restrict fx = cand.fx.data();
       float* __restrict fy = cand.fy.data();
+      // VECTORISED-LOOP: tests/check_vectorised.sh fails if GCC stops vectorising it.
 #pragma GCC ivdep
       for (size_t u = 0; u < mp; ++u) {
         const float dx = pxi - gx[u], dy = pyi - gy[u];
