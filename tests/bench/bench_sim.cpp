@@ -129,7 +129,17 @@ SceneDesc tiled_plaza(int64_t n) {
 
 void run_steps(benchmark::State& state, World& w) {
   w.step(kWarmup);
-  for (auto _ : state) w.step();
+  TickProfile sum;
+  for (auto _ : state) {
+    w.step();
+    const TickProfile& p = w.profile();
+    sum.spawn += p.spawn;
+    sum.grid += p.grid;
+    sum.groups += p.groups;
+    sum.forces += p.forces;
+    sum.integrate += p.integrate;
+    sum.goals += p.goals;
+  }
   const auto n = static_cast<double>(w.size());
   state.counters["agents"] = n;
   state.counters["threads"] = w.thread_count();
@@ -137,13 +147,16 @@ void run_steps(benchmark::State& state, World& w) {
       benchmark::Counter(n, benchmark::Counter::kIsIterationInvariantRate);
   state.counters["ns_per_agent_step"] = benchmark::Counter(
       n / 1e9, benchmark::Counter::kIsIterationInvariantRate | benchmark::Counter::kInvert);
-  // The phases of the last timed tick, to see where a step goes.
-  const TickProfile& p = w.profile();
-  state.counters["ms_grid"] = p.grid;
-  state.counters["ms_groups"] = p.groups;
-  state.counters["ms_forces"] = p.forces;
-  state.counters["ms_integrate"] = p.integrate;
-  state.counters["ms_goals"] = p.goals + p.spawn;
+  // Mean milliseconds per tick in each phase, to see where a step goes (grid includes the
+  // periodic reorder of the agent arrays).
+  const auto mean = [&](double v) {
+    return benchmark::Counter(v, benchmark::Counter::kAvgIterations);
+  };
+  state.counters["ms_grid"] = mean(sum.grid);
+  state.counters["ms_groups"] = mean(sum.groups);
+  state.counters["ms_forces"] = mean(sum.forces);
+  state.counters["ms_integrate"] = mean(sum.integrate);
+  state.counters["ms_goals"] = mean(sum.goals + sum.spawn);
 }
 
 void BM_Crossing(benchmark::State& state) {

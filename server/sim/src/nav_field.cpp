@@ -32,8 +32,8 @@ NavField NavField::build(const Rect& domain, float resolution, const Area& goal,
 
   // Walls near each cell: those that a move to a neighbour could cross, and those that set
   // the cell's clearance.
-  const CellLists near =
-      build_wall_lists(walls, f.origin_, h, f.nx_, f.ny_, std::max(kClearance, 1.5f * h), /*open_border=*/false);
+  const CellLists near = build_wall_lists(walls, f.origin_, h, f.nx_, f.ny_,
+                                          std::max(kClearance, 1.5f * h), /*open_border=*/false);
   std::vector<float> cost(cells, 1.0f);
   for (uint32_t cy = 0; cy < f.ny_; ++cy) {
     for (uint32_t cx = 0; cx < f.nx_; ++cx) {

@@ -50,7 +50,9 @@ CellLists build_wall_lists(const WallArrays& walls, Vec2 origin, float cell, uin
   const float reach2 = reach * reach;
   for (uint32_t w = 0; w < walls.size(); ++w) {
     const Vec2 a{walls.ax[w], walls.ay[w]}, b{walls.bx[w], walls.by[w]};
-    const Rect grid{origin, {origin.x + cell * static_cast<float>(nx), origin.y + cell * static_cast<float>(ny)}};
+    const Rect grid{
+        origin,
+        {origin.x + cell * static_cast<float>(nx), origin.y + cell * static_cast<float>(ny)}};
     if (!open_border && rect_segment_dist2(grid, a, b) > reach * reach) continue;  // elsewhere
     // Only cells inside the segment's bounding box grown by reach can be within reach.
     const auto to_cell = [&](float v, float o, uint32_t n) {

@@ -31,6 +31,7 @@
 #include <atomic>
 #include <chrono>
 #include <cmath>
+#include <cstddef>
 #include <cstring>
 #include <limits>
 #include <numeric>
@@ -59,12 +60,14 @@ double ms_since(Clock::time_point t0) {
 
 enum class NavMode : uint8_t { Stand, Goal, Direct };
 
-struct Group {
+// Read by every tick's groups and goals phases. Cache-line aligned, hot fields first: a group
+// of up to 4 members (nearly all of them) is one 64-byte line.
+struct alignas(64) Group {
   bool alive = false;
+  NavMode mode = NavMode::Stand;
   uint32_t plan = kNoPlan;
   uint32_t step = 0;         // position in the plan's goal list
   uint32_t goal = kInvalid;  // current goal index (scene.goals)
-  NavMode mode = NavMode::Stand;
   Vec2 target{0, 0};         // point inside the goal, or the Direct target
   double dwell_until = 0.0;  // s; standing at a goal until then
   uint32_t spawner = kInvalid;
@@ -72,6 +75,7 @@ struct Group {
   uint32_t count = 0;
   std::array<uint32_t, kMaxGroupSize> members{};  // slots
 };
+static_assert(offsetof(Group, members) + 4 * sizeof(uint32_t) <= 64);
 
 // What the forces phase reads of an agent's group, derived each tick by the groups phase:
 // one 32-byte record per group, so an agent's group costs one cache line, not a walk
@@ -426,7 +430,8 @@ struct World::Impl {
         float clear = placed.clearance(p, r);
         const uint32_t c = cell_at(p.x, p.y);  // walls within the cut-off of p's cell
         for (const uint32_t* w = cell_walls.begin(c); w != cell_walls.end(c); ++w) {
-          const Vec2 q = closest_on_segment(p, {walls.ax[*w], walls.ay[*w]}, {walls.bx[*w], walls.by[*w]});
+          const Vec2 q =
+              closest_on_segment(p, {walls.ax[*w], walls.ay[*w]}, {walls.bx[*w], walls.by[*w]});
           clear = std::min(clear, std::sqrt(dist2(p, q)) - r);
         }
         if (clear > best_clear) {
