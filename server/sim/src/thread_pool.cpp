@@ -1,8 +1,33 @@
 #include "thread_pool.hpp"
 
 #include <algorithm>
+#include <chrono>
+#include <thread>
+#if defined(__x86_64__) || defined(__i386__)
+#include <immintrin.h>
+#endif
 
 namespace throng::sim {
+
+namespace {
+// A tick hands work to the pool 6-8 times within a few milliseconds. Sleeping on a
+// condition variable between hand-offs costs tens of microseconds per wake-up on a VM, so
+// each side spins this long first, then sleeps.
+constexpr auto kSpin = std::chrono::microseconds(50);
+
+template <typename Done>
+void spin_until(Done done) {
+  const auto deadline = std::chrono::steady_clock::now() + kSpin;
+  for (unsigned k = 0; !done(); ++k) {
+#if defined(__x86_64__) || defined(__i386__)
+    _mm_pause();
+#else
+    std::this_thread::yield();
+#endif
+    if ((k & 63) == 63 && std::chrono::steady_clock::now() > deadline) return;
+  }
+}
+}  // namespace
 
 ThreadPool::ThreadPool(unsigned threads) {
   const unsigned n = std::max(1u, threads);
@@ -32,6 +57,7 @@ void ThreadPool::worker_loop() {
   uint64_t seen = 0;
   for (;;) {
     const std::function<void(size_t)>* fn = nullptr;
+    spin_until([&] { return published_.load(std::memory_order_acquire) != seen; });
     {
       std::unique_lock lock(mutex_);
       wake_.wait(lock, [&] { return stop_ || generation_ != seen; });
@@ -40,12 +66,12 @@ void ThreadPool::worker_loop() {
       // A worker that wakes after the caller finished the job alone finds no job: skip.
       fn = job_;
       if (fn == nullptr) continue;
-      ++busy_workers_;
+      busy_workers_.fetch_add(1, std::memory_order_relaxed);
     }
     drain(*fn);
     {
       std::lock_guard lock(mutex_);
-      --busy_workers_;
+      busy_workers_.fetch_sub(1, std::memory_order_release);
     }
     done_.notify_one();
   }
@@ -64,14 +90,18 @@ void ThreadPool::run(size_t tasks, const std::function<void(size_t)>& fn) {
     next_task_.store(0, std::memory_order_relaxed);
     finished_.store(0, std::memory_order_relaxed);
     ++generation_;
+    published_.store(generation_, std::memory_order_release);
   }
   wake_.notify_all();
   drain(fn);
   // Wait until every task has finished and no worker still holds a reference to fn.
+  const auto all_done = [&] {
+    return finished_.load(std::memory_order_acquire) == tasks &&
+           busy_workers_.load(std::memory_order_acquire) == 0;
+  };
+  spin_until(all_done);
   std::unique_lock lock(mutex_);
-  done_.wait(lock, [&] {
-    return finished_.load(std::memory_order_acquire) == tasks && busy_workers_ == 0;
-  });
+  done_.wait(lock, all_done);
   job_ = nullptr;
 }
 

@@ -42,8 +42,9 @@ private:
   size_t job_tasks_ = 0;
   std::atomic<size_t> next_task_{0};
   std::atomic<size_t> finished_{0};
-  uint64_t generation_ = 0;
-  unsigned busy_workers_ = 0;
+  uint64_t generation_ = 0;                // guarded by mutex_
+  std::atomic<uint64_t> published_{0};     // generation_, readable without the lock
+  std::atomic<unsigned> busy_workers_{0};  // written under mutex_, read by spinners
   bool stop_ = false;
 };
 
