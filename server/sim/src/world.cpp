@@ -668,48 +668,75 @@ struct World::Impl {
     ey = dir.y;
   }
 
-  // Scratch of the forces phase, one per thread: the 3x3 block of a cell (x..idx), and per
-  // agent the candidates within the cut-off (sel, g*) and their pair forces (fx, fy).
-  struct Candidates {
-    std::vector<float> x, y, vx, vy, r, gx, gy, gvx, gvy, gr, fx, fy;
+  // Scratch of the forces phase, one per thread.
+  //
+  // The pair forces of many agents are computed in one vectorised loop over a *batch*: for
+  // each agent, its candidates within the cut-off, padded to whole vectors of kLanes, with
+  // the agent's own state repeated beside each pair:
+  //
+  //   pairs:  | agent a: 5 near + 3 pad | agent b: 11 near + 5 pad | agent c: ... |
+  //   items:  { a, [0, 8) }              { b, [8, 24) }             ...
+  //
+  // One agent alone has one or two vectors of pairs, a chain of dependent operations
+  // (sqrt, division, exp) that leaves the core waiting; a batch of independent pairs keeps
+  // it busy. Each agent's sum still runs over its own segment in a fixed order, so the result
+  // does not depend on how agents are batched.
+  struct Scratch {
+    // The 3x3 block of the current cell.
+    std::vector<float> x, y, vx, vy, r;
     std::vector<uint32_t> idx, sel;
     size_t n = 0;
-    void reserve(size_t k) {
-      k += kLanes;  // room for the padding
+    // The batch: per pair, agent i's state (i*) and neighbour j's (j*), then the force.
+    std::vector<float> ix, iy, ivx, ivy, iex, iey, ir, jx, jy, jvx, jvy, jr, fx, fy;
+    size_t pairs = 0;
+    struct Item {
+      uint32_t agent, cell, begin, end;
+      float ex, ey, speed;
+    };
+    std::vector<Item> items;
+
+    void reserve_block(size_t k) {
       if (x.size() >= k) return;
-      for (auto* v : {&x, &y, &vx, &vy, &r, &gx, &gy, &gvx, &gvy, &gr, &fx, &fy}) v->resize(k);
+      for (auto* v : {&x, &y, &vx, &vy, &r}) v->resize(k);
       idx.resize(k);
       sel.resize(k);
     }
+    void reserve_pairs(size_t k) {
+      if (ix.size() >= k) return;
+      k = std::max(k, 2 * ix.size());
+      for (auto* v : {&ix, &iy, &ivx, &ivy, &iex, &iey, &ir, &jx, &jy, &jvx, &jvy, &jr, &fx, &fy})
+        v->resize(k);
+    }
   };
+  static constexpr size_t kBatchPairs = 512;  // flush a batch once it holds this many pairs
 
-  void forces_for_cell(uint32_t c, Candidates& cand) {
+  // Gathers the 3x3 block of cell c and appends its virtual agents' near pairs to the batch.
+  void collect_cell(uint32_t c, Scratch& sc) {
     const uint32_t b = cell_start[c], e = cell_start[c + 1];
     if (b == e) return;
     const uint32_t cx = c % gnx, cy = c / gnx;
     const uint32_t x0 = cx > 0 ? cx - 1 : 0, x1 = std::min(cx + 1, gnx - 1);
     const uint32_t y0 = cy > 0 ? cy - 1 : 0, y1 = std::min(cy + 1, gny - 1);
-    // Gather the 3x3 block once for all agents of this cell: three contiguous ranges.
+    // The block, once for all agents of this cell: three contiguous ranges of cell_items.
     size_t total = 0;
     for (uint32_t y = y0; y <= y1; ++y)
       total += cell_start[y * gnx + x1 + 1] - cell_start[y * gnx + x0];
-    cand.reserve(total);
+    sc.reserve_block(total);
     size_t k = 0;
     for (uint32_t y = y0; y <= y1; ++y) {
       const uint32_t rb = cell_start[y * gnx + x0], re = cell_start[y * gnx + x1 + 1];
       for (uint32_t s = rb; s < re; ++s, ++k) {
         const uint32_t j = cell_items[s];
-        cand.x[k] = px[j];
-        cand.y[k] = py[j];
-        cand.vx[k] = vx[j];
-        cand.vy[k] = vy[j];
-        cand.r[k] = rad[j];
-        cand.idx[k] = j;
+        sc.x[k] = px[j];
+        sc.y[k] = py[j];
+        sc.vx[k] = vx[j];
+        sc.vy[k] = vy[j];
+        sc.r[k] = rad[j];
+        sc.idx[k] = j;
       }
     }
-    cand.n = k;
+    sc.n = k;
     const float cut2 = fp.cutoff * fp.cutoff;
-    const float inv_mass = 1.0f / fp.mass;
     for (uint32_t s = b; s < e; ++s) {
       const uint32_t i = cell_items[s];
       if (kind[i] != AgentKind::Virtual) {
@@ -720,117 +747,149 @@ struct World::Impl {
       desire(i, ex, ey, speed, v0_eff);
       vmax[i] = fp.speed_cap_factor * v0_eff;
       const float pxi = px[i], pyi = py[i], vxi = vx[i], vyi = vy[i], ri = rad[i];
-      const ForceParams& p = fp;
-      const PairConsts pc(fp);
-      // Pass 1: keep the candidates within the cut-off (about a third of the 3x3 block), in
-      // block order, branch-free.
-      const size_t kn = cand.n;
-      const float* __restrict cxs = cand.x.data();
-      const float* __restrict cys = cand.y.data();
-      const uint32_t* __restrict cidx = cand.idx.data();
-      uint32_t* __restrict sel = cand.sel.data();
-      size_t m_near = 0;
-      for (size_t q = 0; q < kn; ++q) {
-        const float dx = pxi - cxs[q], dy = pyi - cys[q];
-        sel[m_near] = static_cast<uint32_t>(q);
-        m_near += static_cast<size_t>((dx * dx + dy * dy < cut2) & (cidx[q] != i));
+      sc.reserve_pairs(sc.pairs + sc.n + kLanes);
+      // Keep the block's candidates within the cut-off, in block order, branch-free: every
+      // index is written, and the count only advances past those that count. Then gather.
+      const auto begin = static_cast<uint32_t>(sc.pairs);
+      uint32_t* __restrict sel = sc.sel.data();
+      size_t near = 0;
+      for (size_t q = 0; q < sc.n; ++q) {
+        const float dx = pxi - sc.x[q], dy = pyi - sc.y[q];
+        sel[near] = static_cast<uint32_t>(q);
+        near += static_cast<size_t>((dx * dx + dy * dy < cut2) & (sc.idx[q] != i));
       }
-      // Pass 2: gather them, padded to a whole vector with bodies far enough to give exactly
-      // zero force, but not so far that the social term becomes a (slow) denormal.
-      float* __restrict gx = cand.gx.data();
-      float* __restrict gy = cand.gy.data();
-      float* __restrict gvx = cand.gvx.data();
-      float* __restrict gvy = cand.gvy.data();
-      float* __restrict gr_ = cand.gr.data();
-      for (size_t u = 0; u < m_near; ++u) {
-        const uint32_t q = sel[u];
-        gx[u] = cxs[q];
-        gy[u] = cys[q];
-        gvx[u] = cand.vx[q];
-        gvy[u] = cand.vy[q];
-        gr_[u] = cand.r[q];
+      const size_t m = begin + near;
+      for (size_t u = begin; u < m; ++u) {
+        const uint32_t q = sel[u - begin];
+        sc.jx[u] = sc.x[q];
+        sc.jy[u] = sc.y[q];
+        sc.jvx[u] = sc.vx[q];
+        sc.jvy[u] = sc.vy[q];
+        sc.jr[u] = sc.r[q];
       }
-      const size_t mp = (m_near + kLanes - 1) / kLanes * kLanes;
-      for (size_t u = m_near; u < mp; ++u) {
-        gx[u] = pxi + 2.0f * fp.cutoff;
-        gy[u] = pyi;
-        gvx[u] = gvy[u] = gr_[u] = 0.0f;
+      // Pad to whole vectors with bodies beyond the cut-off (masked to 0), not so far that
+      // the social term becomes a (slow) denormal.
+      const size_t end = (m - begin + kLanes - 1) / kLanes * kLanes + begin;
+      for (size_t u = m; u < end; ++u) {
+        sc.jx[u] = pxi + 2.0f * fp.cutoff;
+        sc.jy[u] = pyi;
+        sc.jvx[u] = sc.jvy[u] = sc.jr[u] = 0.0f;
       }
-      // Pass 3, vectorised: each lane writes its own pair force; the sum below runs in a
-      // fixed order.
-      float* __restrict fx = cand.fx.data();
-      float* __restrict fy = cand.fy.data();
-      // VECTORISED-LOOP: tests/check_vectorised.sh fails if GCC stops vectorising it.
-#pragma GCC ivdep
-      for (size_t u = 0; u < mp; ++u) {
-        const float dx = pxi - gx[u], dy = pyi - gy[u];
-        const float d2 = dx * dx + dy * dy;
-        // A 0/1 factor, not a branch: GCC would otherwise predicate the whole force on it.
-        const float valid = static_cast<float>(d2 < cut2);
-        // + 1e-8 m^2 instead of a branch: coincident agents get d = 1e-4 m, not a division by 0.
-        const float d = std::sqrt(d2 + 1e-8f);
-        const Force2 f = agent_agent_force(pc, dx, dy, d, 1.0f / d, ri + gr_[u], gvx[u] - vxi,
-                                           gvy[u] - vyi, ex, ey);
-        fx[u] = f.x * valid;
-        fy[u] = f.y * valid;
+      for (size_t u = begin; u < end; ++u) {
+        sc.ix[u] = pxi;
+        sc.iy[u] = pyi;
+        sc.ivx[u] = vxi;
+        sc.ivy[u] = vyi;
+        sc.iex[u] = ex;
+        sc.iey[u] = ey;
+        sc.ir[u] = ri;
       }
-      // Sum in kLanes partial sums, then the partials in order: a fixed order that the
-      // compiler can still vectorise (it may not reorder a plain float sum, and a chain of
-      // dependent scalar adds costs 4 cycles each).
-      float lx[kLanes] = {}, ly[kLanes] = {};
-      for (size_t u = 0; u < mp; u += kLanes) {
-        for (size_t l = 0; l < kLanes; ++l) {
-          lx[l] += fx[u + l];
-          ly[l] += fy[u + l];
-        }
-      }
-      float sx = 0.0f, sy = 0.0f;
-      for (size_t l = 0; l < kLanes; ++l) {
-        sx += lx[l];
-        sy += ly[l];
-      }
-      // Walls: the closest point of each wall within reach of this cell [H2000 eq. 3].
-      for (const uint32_t* w = cell_walls.begin(c); w != cell_walls.end(c); ++w) {
-        const Vec2 cp = closest_on_segment({pxi, pyi}, {walls.ax[*w], walls.ay[*w]},
-                                           {walls.bx[*w], walls.by[*w]});
-        const float dx = pxi - cp.x, dy = pyi - cp.y;
-        const float d2 = dx * dx + dy * dy;
-        if (d2 >= cut2 || d2 < 1e-12f) continue;
-        const Force2 f = wall_force(p, dx, dy, std::sqrt(d2), ri, vxi, vyi);
-        sx += f.x;
-        sy += f.y;
-      }
-      const Force2 drive = driving_accel(p, speed, ex, ey, vxi, vyi);
-      float accx = drive.x + sx * inv_mass;
-      float accy = drive.y + sy * inv_mass;
-      // Group force [M2010]: gaze, attraction to the centre, repulsion between members.
-      const GroupId g = group[i];
-      const GroupFrame& gf = gframe[g];
-      const uint32_t gn = gf.n;
-      if (gn > 1) {
-        const float tcx = gf.cx - pxi, tcy = gf.cy - pyi;
-        const Force2 gaze = group_gaze_accel(p, vxi, vyi, tcx, tcy);
-        const Force2 att = group_attraction_accel(p, tcx, tcy, gn);
-        accx += gaze.x + att.x;
-        accy += gaze.y + att.y;
-        const Group& gr = groups[g];
-        for (uint32_t m = 0; m < gr.count; ++m) {
-          const uint32_t j = slot_index[gr.members[m]];
-          if (j == i) continue;
-          const Force2 rep = group_repulsion_accel(p, pxi - px[j], pyi - py[j]);
-          accx += rep.x;
-          accy += rep.y;
-        }
-      }
-      const float a2 = accx * accx + accy * accy;
-      if (a2 > p.max_acceleration * p.max_acceleration) {
-        const float scale = p.max_acceleration / std::sqrt(a2);
-        accx *= scale;
-        accy *= scale;
-      }
-      ax[i] = accx;
-      ay[i] = accy;
+      sc.pairs = end;
+      sc.items.push_back({i, c, begin, static_cast<uint32_t>(end), ex, ey, speed});
     }
+  }
+
+  // Computes the batch's pair forces, then each agent's acceleration.
+  void flush_batch(Scratch& sc) {
+    const PairConsts pc(fp);
+    const float cut2 = fp.cutoff * fp.cutoff;
+    const size_t np = sc.pairs;
+    const float* __restrict ix = sc.ix.data();
+    const float* __restrict iy = sc.iy.data();
+    const float* __restrict ivx = sc.ivx.data();
+    const float* __restrict ivy = sc.ivy.data();
+    const float* __restrict iex = sc.iex.data();
+    const float* __restrict iey = sc.iey.data();
+    const float* __restrict ir = sc.ir.data();
+    const float* __restrict jx = sc.jx.data();
+    const float* __restrict jy = sc.jy.data();
+    const float* __restrict jvx = sc.jvx.data();
+    const float* __restrict jvy = sc.jvy.data();
+    const float* __restrict jr = sc.jr.data();
+    float* __restrict fx = sc.fx.data();
+    float* __restrict fy = sc.fy.data();
+    // VECTORISED-LOOP: tests/check_vectorised.sh fails if GCC stops vectorising it.
+#pragma GCC ivdep
+    for (size_t u = 0; u < np; ++u) {
+      const float dx = ix[u] - jx[u], dy = iy[u] - jy[u];
+      const float d2 = dx * dx + dy * dy;
+      // A 0/1 factor, not a branch: GCC would otherwise predicate the whole force on it.
+      const float valid = static_cast<float>(d2 < cut2);
+      // + 1e-8 m^2 instead of a branch: coincident agents get d = 1e-4 m, not a division by 0.
+      const float d = std::sqrt(d2 + 1e-8f);
+      const Force2 f = agent_agent_force(pc, dx, dy, d, 1.0f / d, ir[u] + jr[u], jvx[u] - ivx[u],
+                                         jvy[u] - ivy[u], iex[u], iey[u]);
+      fx[u] = f.x * valid;
+      fy[u] = f.y * valid;
+    }
+    for (const Scratch::Item& it : sc.items) finish_agent(it, fx, fy);
+    sc.pairs = 0;
+    sc.items.clear();
+  }
+
+  // Sums agent it.agent's pair forces and adds walls, driving and group forces.
+  void finish_agent(const Scratch::Item& it, const float* fx, const float* fy) {
+    const ForceParams& p = fp;
+    const uint32_t i = it.agent;
+    const float pxi = px[i], pyi = py[i], vxi = vx[i], vyi = vy[i], ri = rad[i];
+    const float cut2 = p.cutoff * p.cutoff;
+    // Sum in kLanes partial sums, then the partials in order: a fixed order that the
+    // compiler can still vectorise (it may not reorder a plain float sum, and a chain of
+    // dependent scalar adds costs 4 cycles each).
+    float lx[kLanes] = {}, ly[kLanes] = {};
+    for (size_t u = it.begin; u < it.end; u += kLanes) {
+      for (size_t l = 0; l < kLanes; ++l) {
+        lx[l] += fx[u + l];
+        ly[l] += fy[u + l];
+      }
+    }
+    float sx = 0.0f, sy = 0.0f;
+    for (size_t l = 0; l < kLanes; ++l) {
+      sx += lx[l];
+      sy += ly[l];
+    }
+    // Walls: the closest point of each wall within reach of this cell [H2000 eq. 3].
+    for (const uint32_t* w = cell_walls.begin(it.cell); w != cell_walls.end(it.cell); ++w) {
+      const Vec2 cp = closest_on_segment({pxi, pyi}, {walls.ax[*w], walls.ay[*w]},
+                                         {walls.bx[*w], walls.by[*w]});
+      const float dx = pxi - cp.x, dy = pyi - cp.y;
+      const float d2 = dx * dx + dy * dy;
+      if (d2 >= cut2 || d2 < 1e-12f) continue;
+      const Force2 f = wall_force(p, dx, dy, std::sqrt(d2), ri, vxi, vyi);
+      sx += f.x;
+      sy += f.y;
+    }
+    const Force2 drive = driving_accel(p, it.speed, it.ex, it.ey, vxi, vyi);
+    const float inv_mass = 1.0f / p.mass;
+    float accx = drive.x + sx * inv_mass;
+    float accy = drive.y + sy * inv_mass;
+    // Group force [M2010]: gaze, attraction to the centre, repulsion between members.
+    const GroupId g = group[i];
+    const GroupFrame& gf = gframe[g];
+    const uint32_t gn = gf.n;
+    if (gn > 1) {
+      const float tcx = gf.cx - pxi, tcy = gf.cy - pyi;
+      const Force2 gaze = group_gaze_accel(p, vxi, vyi, tcx, tcy);
+      const Force2 att = group_attraction_accel(p, tcx, tcy, gn);
+      accx += gaze.x + att.x;
+      accy += gaze.y + att.y;
+      const Group& gr = groups[g];
+      for (uint32_t m = 0; m < gr.count; ++m) {
+        const uint32_t j = slot_index[gr.members[m]];
+        if (j == i) continue;
+        const Force2 rep = group_repulsion_accel(p, pxi - px[j], pyi - py[j]);
+        accx += rep.x;
+        accy += rep.y;
+      }
+    }
+    const float a2 = accx * accx + accy * accy;
+    if (a2 > p.max_acceleration * p.max_acceleration) {
+      const float scale = p.max_acceleration / std::sqrt(a2);
+      accx *= scale;
+      accy *= scale;
+    }
+    ax[i] = accx;
+    ay[i] = accy;
   }
 
   void phase_forces() {
@@ -850,8 +909,12 @@ struct World::Impl {
       bounds[t] = std::max(bounds[t], bounds[t - 1]);
     }
     pool.run(tasks, [&](size_t t) {
-      thread_local Candidates cand;
-      for (uint32_t c = bounds[t]; c < bounds[t + 1]; ++c) forces_for_cell(c, cand);
+      thread_local Scratch sc;
+      for (uint32_t c = bounds[t]; c < bounds[t + 1]; ++c) {
+        collect_cell(c, sc);
+        if (sc.pairs >= kBatchPairs) flush_batch(sc);
+      }
+      flush_batch(sc);
     });
   }
 
