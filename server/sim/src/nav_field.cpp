@@ -11,6 +11,16 @@ namespace {
 constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
+
+// Unit vector of each direction code (0: none).
+struct DirTable {
+  Vec2 v[9];
+  DirTable() : v{} {
+    for (int k = 0; k < 8; ++k)
+      v[k + 1] = normalized_or({static_cast<float>(kDx[k]), static_cast<float>(kDy[k])}, {0, 0});
+  }
+};
+const DirTable kDirs;
 // Paths closer than this to a wall cost up to (1 + kWallPenalty) times more per metre.
 constexpr float kClearance = 0.8f;
 constexpr float kWallPenalty = 2.0f;
@@ -100,15 +110,14 @@ NavField NavField::build(const Rect& domain, float resolution, const Area& goal,
   }
 
   // Direction of steepest descent to a neighbour reachable without crossing a wall.
-  f.dir_x_.assign(cells, 0.0f);
-  f.dir_y_.assign(cells, 0.0f);
+  f.dir_.assign(cells, 0);
   for (uint32_t cy = 0; cy < f.ny_; ++cy) {
     for (uint32_t cx = 0; cx < f.nx_; ++cx) {
       const size_t c = size_t{cy} * f.nx_ + cx;
       if (!(f.dist_[c] > 0.0f) || f.dist_[c] == kInf) continue;
       const Vec2 p = center(cx, cy);
       float best = 0.0f;
-      Vec2 dir{0, 0};
+      uint8_t dir = 0;
       for (int k = 0; k < 8; ++k) {
         const int64_t x = int64_t{cx} + kDx[k], y = int64_t{cy} + kDy[k];
         if (x < 0 || y < 0 || x >= f.nx_ || y >= f.ny_) continue;
@@ -118,11 +127,10 @@ NavField NavField::build(const Rect& domain, float resolution, const Area& goal,
         const float slope = (f.dist_[c] - f.dist_[n]) / len;
         if (slope > best && !crosses_wall(c, p, q)) {
           best = slope;
-          dir = normalized_or(q - p, {0, 0});
+          dir = static_cast<uint8_t>(k + 1);
         }
       }
-      f.dir_x_[c] = dir.x;
-      f.dir_y_[c] = dir.y;
+      f.dir_[c] = dir;
     }
   }
   return f;
@@ -141,8 +149,9 @@ Vec2 NavField::direction(Vec2 p) const {
       if (x < 0 || y < 0 || x >= nx_ || y >= ny_) continue;
       const size_t c = static_cast<size_t>(y * nx_ + x);
       const float w = (i ? tx : 1.0f - tx) * (j ? ty : 1.0f - ty);
-      sum.x += w * dir_x_[c];
-      sum.y += w * dir_y_[c];
+      const Vec2 d = kDirs.v[dir_[c]];
+      sum.x += w * d.x;
+      sum.y += w * d.y;
     }
   }
   return normalized_or(sum, {0, 0});

@@ -33,7 +33,10 @@ private:
   float h_ = 1.0f;
   uint32_t nx_ = 0, ny_ = 0;
   std::vector<float> dist_;
-  std::vector<float> dir_x_, dir_y_;
+  // Per cell, which neighbour is downhill: 0 none, k + 1 for neighbour k of the 8. One byte a
+  // cell (not two floats): a tiled 250k-agent scene holds hundreds of fields, and agents in
+  // a row of cells read many of them each tick.
+  std::vector<uint8_t> dir_;
 };
 
 }  // namespace throng::sim
