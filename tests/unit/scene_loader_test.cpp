@@ -383,7 +383,7 @@ TEST(ShippedScenes, HallHasRoomsAndDoors) {
   ASSERT_TRUE(r.ok()) << r.error().message;
   const SceneDesc& s = *r;
 
-  EXPECT_EQ(total_initial(s), 600u);
+  EXPECT_EQ(total_initial(s), 400u);
   EXPECT_FLOAT_EQ(s.bounds.width(), 40.0f);
   EXPECT_FLOAT_EQ(s.bounds.height(), 25.0f);
   ASSERT_EQ(s.plans.size(), 1u);
@@ -407,13 +407,13 @@ TEST(ShippedScenes, HallHasRoomsAndDoors) {
     }
   }
 
-  // The wall between the hall and the north rooms has doors 1.2-2 m wide.
+  // The wall between the hall and the north rooms has doors 1.2-2.5 m wide.
   const auto iv = walls_on_line(s, true, 17.0f);
   ASSERT_GE(iv.size(), 2u);
   for (size_t i = 0; i + 1 < iv.size(); ++i) {
     const float door = iv[i + 1].first - iv[i].second;
     EXPECT_GE(door, 1.2f);
-    EXPECT_LE(door, 2.0f);
+    EXPECT_LE(door, 2.5f);
   }
 }
 

@@ -12,6 +12,13 @@ constexpr float kInf = std::numeric_limits<float>::infinity();
 constexpr int kDx[8] = {1, -1, 0, 0, 1, 1, -1, -1};
 constexpr int kDy[8] = {0, 0, 1, -1, 1, -1, 1, -1};
 
+// Index k with (kDx[k], kDy[k]) == (dx, dy), for dx, dy in {-1, 0, 1}, not both 0.
+int neighbour_index(int64_t dx, int64_t dy) {
+  for (int k = 0; k < 8; ++k)
+    if (kDx[k] == dx && kDy[k] == dy) return k;
+  return 0;
+}
+
 // Unit vector of each direction code (0: none).
 struct DirTable {
   Vec2 v[9];
@@ -110,22 +117,29 @@ NavField NavField::build(const Rect& domain, float resolution, const Area& goal,
   }
 
   // Direction of steepest descent to a neighbour reachable without crossing a wall.
+  // Also which neighbours are open (reachable without crossing a wall), for direction().
   f.dir_.assign(cells, 0);
+  f.open_.assign(cells, 0);
   for (uint32_t cy = 0; cy < f.ny_; ++cy) {
     for (uint32_t cx = 0; cx < f.nx_; ++cx) {
       const size_t c = size_t{cy} * f.nx_ + cx;
-      if (!(f.dist_[c] > 0.0f) || f.dist_[c] == kInf) continue;
       const Vec2 p = center(cx, cy);
+      for (int k = 0; k < 8; ++k) {
+        const int64_t x = int64_t{cx} + kDx[k], y = int64_t{cy} + kDy[k];
+        if (x < 0 || y < 0 || x >= f.nx_ || y >= f.ny_) continue;
+        if (!crosses_wall(c, p, center(static_cast<uint32_t>(x), static_cast<uint32_t>(y))))
+          f.open_[c] = static_cast<uint8_t>(f.open_[c] | (1u << k));
+      }
+      if (!(f.dist_[c] > 0.0f) || f.dist_[c] == kInf) continue;
       float best = 0.0f;
       uint8_t dir = 0;
       for (int k = 0; k < 8; ++k) {
         const int64_t x = int64_t{cx} + kDx[k], y = int64_t{cy} + kDy[k];
         if (x < 0 || y < 0 || x >= f.nx_ || y >= f.ny_) continue;
         const size_t n = static_cast<size_t>(y * f.nx_ + x);
-        const Vec2 q = center(static_cast<uint32_t>(x), static_cast<uint32_t>(y));
         const float len = k < 4 ? 1.0f : 1.41421356f;
         const float slope = (f.dist_[c] - f.dist_[n]) / len;
-        if (slope > best && !crosses_wall(c, p, q)) {
+        if (slope > best && (f.open_[c] & (1u << k))) {
           best = slope;
           dir = static_cast<uint8_t>(k + 1);
         }
@@ -142,11 +156,19 @@ Vec2 NavField::direction(Vec2 p) const {
   const float x0f = std::floor(fx), y0f = std::floor(fy);
   const float tx = fx - x0f, ty = fy - y0f;
   const auto x0 = static_cast<int64_t>(x0f), y0 = static_cast<int64_t>(y0f);
+  // The cell holding p, and the 8-neighbour index of each offset from it.
+  const int64_t hx = x0 + (tx >= 0.5f ? 1 : 0), hy = y0 + (ty >= 0.5f ? 1 : 0);
+  if (hx < 0 || hy < 0 || hx >= nx_ || hy >= ny_) return {0, 0};
+  const uint8_t open = open_[static_cast<size_t>(hy * nx_ + hx)];
   Vec2 sum{0, 0};
   for (int j = 0; j < 2; ++j) {
     for (int i = 0; i < 2; ++i) {
       const int64_t x = x0 + i, y = y0 + j;
       if (x < 0 || y < 0 || x >= nx_ || y >= ny_) continue;
+      // Blend only cells on p's side of any wall: a cell behind a wall points the way from
+      // there, which from here is into the wall.
+      const int64_t ox = x - hx, oy = y - hy;
+      if ((ox != 0 || oy != 0) && !(open & (1u << neighbour_index(ox, oy)))) continue;
       const size_t c = static_cast<size_t>(y * nx_ + x);
       const float w = (i ? tx : 1.0f - tx) * (j ? ty : 1.0f - ty);
       const Vec2 d = kDirs.v[dir_[c]];

@@ -37,6 +37,7 @@ private:
   // cell (not two floats): a tiled 250k-agent scene holds hundreds of fields, and agents in
   // a row of cells read many of them each tick.
   std::vector<uint8_t> dir_;
+  std::vector<uint8_t> open_;  // per cell, bit k: neighbour k is reachable (no wall between)
 };
 
 }  // namespace throng::sim
