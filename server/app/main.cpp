@@ -209,16 +209,6 @@ double seconds_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
-void add_profile(TickProfile& sum, const TickProfile& p) {
-  sum.spawn += p.spawn;
-  sum.grid += p.grid;
-  sum.groups += p.groups;
-  sum.forces += p.forces;
-  sum.integrate += p.integrate;
-  sum.goals += p.goals;
-  sum.total += p.total;
-}
-
 // Counters for the whole run.
 struct RunTotals {
   uint64_t ticks = 0;
@@ -241,7 +231,7 @@ public:
     ++ticks_;
     tick_ms_sum_ += tick_ms;
     tick_ms_max_ = std::max(tick_ms_max_, tick_ms);
-    add_profile(phase_sum_, profile);
+    phase_sum_ += profile;
   }
 
   void maybe_report(Clock::time_point now, const World& world, const RunTotals& totals) {

@@ -132,13 +132,7 @@ void run_steps(benchmark::State& state, World& w) {
   TickProfile sum;
   for (auto _ : state) {
     w.step();
-    const TickProfile& p = w.profile();
-    sum.spawn += p.spawn;
-    sum.grid += p.grid;
-    sum.groups += p.groups;
-    sum.forces += p.forces;
-    sum.integrate += p.integrate;
-    sum.goals += p.goals;
+    sum += w.profile();
   }
   const auto n = static_cast<double>(w.size());
   state.counters["agents"] = n;

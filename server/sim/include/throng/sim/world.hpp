@@ -53,6 +53,17 @@ struct AgentSpawn {
 
 struct TickProfile {  // milliseconds spent in each phase of the last tick
   double spawn = 0, grid = 0, groups = 0, forces = 0, integrate = 0, goals = 0, total = 0;
+
+  TickProfile& operator+=(const TickProfile& o) {  // for sums over many ticks
+    spawn += o.spawn;
+    grid += o.grid;
+    groups += o.groups;
+    forces += o.forces;
+    integrate += o.integrate;
+    goals += o.goals;
+    total += o.total;
+    return *this;
+  }
 };
 
 struct WorldStats {
