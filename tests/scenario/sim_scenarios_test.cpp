@@ -113,7 +113,9 @@ TEST_P(HeadOn, LocksWithoutTheFixAndPassesWithIt) {
   SceneDesc scene = load("corridor.json");
   scene.spawners.clear();
   World w = make(scene);
-  w.force_params().sliding_fix = fix;
+  ForceParams fp = w.force_params();
+  fp.sliding_fix = fix;
+  ASSERT_TRUE(w.set_force_params(fp).ok());
   const float mid_y = 0.5f * (scene.bounds.min.y + scene.bounds.max.y);
   const GroupId ga = *w.create_group(kNoPlan), gb = *w.create_group(kNoPlan);
   AgentSpawn s;

@@ -56,7 +56,8 @@ TEST(NavField, UnreachableRegionHasNoDirection) {
 
 TEST(NavField, NeverBlendsDirectionsFromBehindAWall) {
   const WallArrays walls = split_with_door();
-  const NavField f = NavField::build({{0, 0}, {20, 10}}, 0.25f, Area::make_rect({17, 7}, {19, 9}), walls);
+  const NavField f =
+      NavField::build({{0, 0}, {20, 10}}, 0.25f, Area::make_rect({17, 7}, {19, 9}), walls);
   // Just west of the wall, far from the door: the cells east of the wall point at the goal
   // (east), which from here is into the wall. The blend must ignore them.
   for (float x : {9.80f, 9.90f, 9.95f, 9.99f}) {

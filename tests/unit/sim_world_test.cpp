@@ -6,6 +6,7 @@
 #include <cmath>
 #include <limits>
 #include <set>
+#include <stdexcept>
 #include <vector>
 
 #include "thread_pool.hpp"
@@ -206,4 +207,92 @@ TEST(ThreadPool, RunsEveryTaskOnceAndIsReusable) {
       },
       64);
   for (int v : seen) ASSERT_EQ(v, 1);
+}
+
+TEST(World, RefusesWhatWouldBreakTheArithmetic) {
+  World w = make(small_scene(10));
+  EXPECT_FALSE(w.id_at(w.size()).valid());
+  EXPECT_FALSE(w.id_at(1u << 30).valid());
+  AgentSpawn fast;
+  fast.position = {10, 15};
+  fast.velocity = {1e20f, 0};
+  fast.kind = AgentKind::Tracked;
+  EXPECT_EQ(w.spawn(fast).error().code, ErrorCode::InvalidArgument);
+  AgentSpawn big;
+  big.position = {10, 15};
+  big.radius = 1.5f;  // > cutoff / 2
+  EXPECT_EQ(w.spawn(big).error().code, ErrorCode::InvalidArgument);
+
+  ForceParams p = w.force_params();
+  p.B = 0.0f;
+  EXPECT_FALSE(w.set_force_params(p).ok());
+  p = w.force_params();
+  p.cutoff = 1.0f;
+  EXPECT_FALSE(w.set_force_params(p).ok());
+  p = w.force_params();
+  p.sliding_fix = false;
+  EXPECT_TRUE(w.set_force_params(p).ok());
+  EXPECT_FALSE(w.force_params().sliding_fix);
+
+  SceneDesc s = small_scene(10);
+  s.crowd.speed_min = 2.0f;
+  s.crowd.speed_max = 1.0f;
+  EXPECT_EQ(World::create(s).error().code, ErrorCode::InvalidScene);
+  s = small_scene(10);
+  s.plans[0].dwell_min = -1.0f;
+  EXPECT_EQ(World::create(s).error().code, ErrorCode::InvalidScene);
+  s = small_scene(10);
+  s.spawners[0].rate = 1e30f;
+  EXPECT_EQ(World::create(s).error().code, ErrorCode::InvalidScene);
+  s = small_scene(10);
+  s.field_resolution = 0.0f;
+  EXPECT_EQ(World::create(s).error().code, ErrorCode::InvalidScene);
+}
+
+TEST(World, DeepOverlapSeparatesWithoutNaN) {
+  SceneDesc s = small_scene(0);
+  s.sim.force.B = 0.005f;  // steep: e^(overlap/B) would overflow a float without the caps
+  World w = make(s);
+  AgentSpawn a;
+  a.position = {10, 15};
+  a.radius = 0.35f;
+  const AgentId ia = *w.spawn(a);
+  a.position = {10.05f, 15};
+  const AgentId ib = *w.spawn(a);
+  w.step(120);
+  const Vec2 pa = *w.position(ia), pb = *w.position(ib);
+  ASSERT_TRUE(is_finite(pa) && is_finite(pb));
+  EXPECT_GT(std::hypot(pa.x - pb.x, pa.y - pb.y), 0.5f);  // pushed apart, not frozen
+}
+
+TEST(World, AVirtualLeaderStillFollowsThePlan) {
+  SceneDesc s = small_scene(0);
+  s.plans[0].end = PlanEnd::Sink;
+  s.plans[0].goals = {1};  // east
+  World w = make(s);
+  const GroupId g = *w.create_group(0);
+  AgentSpawn a;
+  a.position = {20, 15};
+  a.group = g;
+  const AgentId leader = *w.spawn(a);
+  ASSERT_TRUE(w.set_group_leader(g, leader).ok());
+  a.position = {19, 15};
+  ASSERT_TRUE(w.spawn(a).ok());
+  w.step(1200);
+  EXPECT_GE(w.stats().arrived, 1u) << "the group never reached its sink";
+}
+
+TEST(ThreadPool, RethrowsATasksExceptionAfterAllTasksFinish) {
+  ThreadPool pool(2);
+  std::atomic<int> ran{0};
+  EXPECT_THROW(pool.run(64,
+                        [&](size_t t) {
+                          ran.fetch_add(1);
+                          if (t == 7) throw std::runtime_error("task 7");
+                        }),
+               std::runtime_error);
+  EXPECT_EQ(ran.load(), 64);
+  std::atomic<int> again{0};
+  pool.run(10, [&](size_t) { again.fetch_add(1); });  // still usable
+  EXPECT_EQ(again.load(), 10);
 }

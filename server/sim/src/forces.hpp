@@ -46,7 +46,10 @@ inline Force2 agent_agent_force(const PairConsts& p, float dx, float dy, float d
   const float nx = dx * inv_d, ny = dy * inv_d;
   const float tx = -ny, ty = nx;
   const float overlap = rij - d;
-  const float e = exp_approx(overlap * p.inv_B);
+  // Capped at e^40: a deep overlap with a small B must stay a finite (huge) push, which the
+  // acceleration cap then scales, not inf, which would zero it.
+  const float xb = overlap * p.inv_B;
+  const float e = exp_approx(xb < 40.0f ? xb : 40.0f);
   // w(phi) = lambda + (1 - lambda)(1 + cos phi)/2, cos phi = e_i . (-n_ij): full weight for
   // who is in front, lambda for who is behind.
   const float cos_phi = -(ex * nx + ey * ny);

@@ -48,7 +48,14 @@ void ThreadPool::drain(const std::function<void(size_t)>& fn) {
   for (;;) {
     const size_t t = next_task_.fetch_add(1, std::memory_order_relaxed);
     if (t >= job_tasks_) break;
-    fn(t);
+    // A task that throws (bad_alloc, say) must not leave run() early while workers still
+    // call fn, nor terminate a worker: keep the first exception, rethrow it from run().
+    try {
+      fn(t);
+    } catch (...) {
+      std::lock_guard lock(error_mutex_);
+      if (!error_) error_ = std::current_exception();
+    }
     finished_.fetch_add(1, std::memory_order_acq_rel);
   }
 }
@@ -103,6 +110,12 @@ void ThreadPool::run(size_t tasks, const std::function<void(size_t)>& fn) {
   std::unique_lock lock(mutex_);
   done_.wait(lock, all_done);
   job_ = nullptr;
+  std::exception_ptr error;
+  {
+    std::lock_guard elock(error_mutex_);
+    std::swap(error, error_);
+  }
+  if (error) std::rethrow_exception(error);
 }
 
 void ThreadPool::parallel_for(size_t n, const std::function<void(size_t, size_t)>& fn,

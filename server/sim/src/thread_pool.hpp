@@ -3,11 +3,13 @@
 // run(tasks, fn) calls fn(task) for task in [0, tasks) across the workers and the calling
 // thread, and returns when all are done. Which thread runs which task is not fixed, so
 // callers make each task write only its own outputs: results never depend on scheduling.
+// An exception thrown by a task is rethrown by run() once every task has finished.
 
 #include <atomic>
 #include <condition_variable>
 #include <cstddef>
 #include <cstdint>
+#include <exception>
 #include <functional>
 #include <mutex>
 #include <thread>
@@ -46,6 +48,8 @@ private:
   std::atomic<uint64_t> published_{0};     // generation_, readable without the lock
   std::atomic<unsigned> busy_workers_{0};  // written under mutex_, read by spinners
   bool stop_ = false;
+  std::mutex error_mutex_;
+  std::exception_ptr error_;  // first exception a task threw in the current run()
 };
 
 }  // namespace throng::sim

@@ -51,6 +51,7 @@ namespace {
 constexpr uint32_t kInvalid = UINT32_MAX;
 constexpr float kMaxExternalSpeed = 15.0f;  // m/s; faster "people" are tracking errors
 constexpr float kArriveDistance = 0.3f;     // m; a group's point target counts as reached
+constexpr uint32_t kMaxGroupsPerTick = 64;  // per spawner
 constexpr size_t kLanes = 8;                // pair-force loops run in whole vectors of this
 
 using Clock = std::chrono::steady_clock;
@@ -199,16 +200,65 @@ struct World::Impl {
       : scene(s), fp(s.sim.force), dt(s.sim.dt), pool(threads), rng(s.sim.seed) {}
 
   // ------------------------------------------------------------------------------------------
+  // The checks the simulator's arithmetic relies on. The scene loader checks more (and names
+  // the JSON path); these also hold for scenes built in code.
+  static Status validate_forces(const ForceParams& f) {
+    const auto bad = [](const char* what) {
+      return Status::error(ErrorCode::InvalidScene, std::string("forces: ") + what);
+    };
+    const auto pos = [](float v) { return std::isfinite(v) && v > 0.0f; };
+    if (!pos(f.cutoff) || f.cutoff < 0.1f) return bad("cutoff must be >= 0.1 m");
+    if (!pos(f.tau) || !pos(f.B) || !pos(f.mass) || !pos(f.max_acceleration) ||
+        !pos(f.speed_cap_factor))
+      return bad("tau, B, mass, max_acceleration and speed_cap_factor must be > 0");
+    for (float v : {f.A, f.k, f.kappa, f.fix_epsilon, f.fix_upsilon, f.beta1, f.beta2, f.beta3,
+                    f.group_d0, f.follow_distance, f.follow_lookahead})
+      if (!finite_nonneg(v)) return bad("a force parameter is negative or not finite");
+    if (!(f.anisotropy >= 0.0f && f.anisotropy <= 1.0f)) return bad("anisotropy must be in [0, 1]");
+    if (!(f.vision_half_angle > 0.0f && f.vision_half_angle <= 3.1416f))
+      return bad("vision_half_angle must be in (0, pi]");
+    return Status::success();
+  }
+
+  Status validate_crowd_and_spawners() const {
+    const CrowdDesc& c = scene.crowd;
+    const auto bad = [](const std::string& what) {
+      return Status::error(ErrorCode::InvalidScene, what);
+    };
+    if (!(finite_nonneg(c.speed_min) && c.speed_min <= c.speed_max && c.speed_max <= 10.0f &&
+          std::isfinite(c.speed_mean) && finite_nonneg(c.speed_sd)))
+      return bad("crowd: speeds must satisfy 0 <= speed_min <= speed_max <= 10 m/s");
+    const float rmax = 0.5f * fp.cutoff;
+    if (!(c.radius_min > 0.0f && c.radius_min <= c.radius_max && c.radius_max <= rmax &&
+          c.tracked_radius > 0.0f && c.tracked_radius <= rmax))
+      return bad("crowd: radii must satisfy 0 < radius_min <= radius_max <= cutoff/2");
+    if (!(scene.field_resolution >= 0.05f && scene.field_resolution <= 10.0f))
+      return bad("field_resolution must be in [0.05, 10] m");
+    for (const auto& g : scene.goals) {
+      const Rect fb = g.field_bounds.value_or(scene.bounds);
+      const double cells = std::ceil(fb.width() / scene.field_resolution) *
+                           std::ceil(fb.height() / scene.field_resolution);
+      if (!(fb.width() > 0.0f && fb.height() > 0.0f) || !(cells <= 16.0e6))
+        return bad("goal '" + g.name + "': field bounds empty or over 16M cells");
+    }
+    for (const auto& plan : scene.plans)
+      if (!(finite_nonneg(plan.dwell_min) && plan.dwell_min <= plan.dwell_max &&
+            std::isfinite(plan.dwell_max)))
+        return bad("plan '" + plan.name + "': dwell must satisfy 0 <= min <= max");
+    for (const auto& sp : scene.spawners)
+      if (!(finite_nonneg(sp.rate) && sp.rate <= 10000.0f))
+        return bad("spawner '" + sp.name + "': rate must be in [0, 10000] agents/s");
+    return Status::success();
+  }
+
   Status build_static() {
     const Rect& b = scene.bounds;
     if (!(b.width() > 0.0f && b.height() > 0.0f) || !is_finite(b.min) || !is_finite(b.max))
       return Status::error(ErrorCode::InvalidScene, "scene bounds must be a non-empty rectangle");
     if (!(dt > 0.0 && dt <= 0.1))
       return Status::error(ErrorCode::InvalidScene, "dt must be in (0, 0.1] s");
-    if (!(fp.cutoff > 0.1f))
-      return Status::error(ErrorCode::InvalidScene, "forces.cutoff must be > 0.1 m");
-    if (!(fp.tau > 0.0f && fp.B > 0.0f && fp.mass > 0.0f))
-      return Status::error(ErrorCode::InvalidScene, "forces tau, B and mass must be > 0");
+    if (Status st = validate_forces(fp); !st.ok()) return st;
+    if (Status st = validate_crowd_and_spawners(); !st.ok()) return st;
     cell = fp.cutoff;
     origin = b.min;
     const double cells_x = std::ceil(b.width() / cell), cells_y = std::ceil(b.height() / cell);
@@ -329,10 +379,15 @@ struct World::Impl {
       return Status::error(ErrorCode::InvalidArgument, "spawn: non-finite position or velocity");
     if (!scene.bounds.contains(s.position))
       return Status::error(ErrorCode::OutOfBounds, "spawn: position outside the scene bounds");
-    if (!finite_nonneg(s.radius) || s.radius > 2.0f || !finite_nonneg(s.desired_speed) ||
-        s.desired_speed > 10.0f)
-      return Status::error(ErrorCode::InvalidArgument,
-                           "spawn: radius or desired speed out of range");
+    if (!finite_nonneg(s.radius) || s.radius > 0.5f * fp.cutoff ||
+        !finite_nonneg(s.desired_speed) || s.desired_speed > 10.0f)
+      return Status::error(
+          ErrorCode::InvalidArgument,
+          "spawn: radius (max cutoff/2) or desired speed (max 10 m/s) out of range");
+    if (length(s.velocity) > kMaxExternalSpeed)
+      return Status::error(ErrorCode::InvalidArgument, "spawn: speed above 15 m/s");
+    if (s.kind != AgentKind::Virtual && s.kind != AgentKind::Tracked && s.kind != AgentKind::Remote)
+      return Status::error(ErrorCode::InvalidArgument, "spawn: unknown agent kind");
     if (s.group != kNoGroup) {
       if (!group_ok(s.group)) return Status::error(ErrorCode::NotFound, "spawn: no such group");
       if (groups[s.group].count >= kMaxGroupSize)
@@ -498,13 +553,20 @@ struct World::Impl {
         emit_group(si, n, placed);
         st.pending -= n;
       }
-      while (st.accum >= 1.0 && (sd.total == 0 || st.emitted < sd.total)) {
+      // At most kMaxGroupsPerTick groups a tick: a huge rate fills the area over a few ticks
+      // instead of stalling one.
+      for (uint32_t groups_this_tick = 0;
+           st.accum >= 1.0 && (sd.total == 0 || st.emitted < sd.total) &&
+           groups_this_tick < kMaxGroupsPerTick;
+           ++groups_this_tick) {
         uint32_t n = draw_group_size(sd.groups);
         if (sd.total > 0) n = static_cast<uint32_t>(std::min<uint64_t>(n, sd.total - st.emitted));
         emit_group(si, n, placed);
         st.emitted += n;
         st.accum -= n;
       }
+      if (sd.total > 0 && st.emitted >= sd.total) st.accum = 0.0;  // done for good
+      st.accum = std::min(st.accum, static_cast<double>(kMaxGroupsPerTick) * kMaxGroupSize);
     }
   }
 
@@ -882,11 +944,13 @@ struct World::Impl {
         accy += rep.y;
       }
     }
-    const float a2 = accx * accx + accy * accy;
-    if (a2 > p.max_acceleration * p.max_acceleration) {
-      const float scale = p.max_acceleration / std::sqrt(a2);
-      accx *= scale;
-      accy *= scale;
+    // In double: |a|^2 of a deep overlap can overflow a float, and inf would zero the cap.
+    const double a2 = double{accx} * accx + double{accy} * accy;
+    const double amax = p.max_acceleration;
+    if (!(a2 <= amax * amax)) {
+      const double scale = std::isfinite(a2) ? amax / std::sqrt(a2) : 0.0;
+      accx = std::isfinite(a2) ? static_cast<float>(accx * scale) : 0.0f;
+      accy = std::isfinite(a2) ? static_cast<float>(accy * scale) : 0.0f;
     }
     ax[i] = accx;
     ay[i] = accy;
@@ -979,6 +1043,10 @@ struct World::Impl {
   void advance(Group& g) {
     const PlanDesc& plan = scene.plans[g.plan];
     const auto ng = static_cast<uint32_t>(plan.goals.size());
+    if (ng == 1) {
+      g.mode = NavMode::Stand;  // nowhere else to go: stay (re-picking would jitter in place)
+      return;
+    }
     if (plan.order == PlanOrder::Random) {
       uint32_t next = rng.below(ng);
       if (ng > 1 && next == g.step) next = (next + 1 + rng.below(ng - 1)) % ng;
@@ -1003,8 +1071,12 @@ struct World::Impl {
     const double now = static_cast<double>(ticks) * dt;
     for (GroupId gid = 0; gid < groups.size(); ++gid) {
       Group& g = groups[gid];
-      if (!g.alive || g.plan == kNoPlan || (g.leader.valid() && dense(g.leader) != kInvalid))
-        continue;
+      // A tracked or remote leader decides where the group goes; a virtual one follows the plan.
+      if (!g.alive || g.plan == kNoPlan) continue;
+      if (g.leader.valid()) {
+        const uint32_t l = dense(g.leader);
+        if (l != kInvalid && kind[l] != AgentKind::Virtual) continue;
+      }
       if (g.dwell_until > 0.0) {
         if (now < g.dwell_until) continue;
         g.dwell_until = 0.0;
@@ -1217,6 +1289,7 @@ std::span<const GroupId> World::groups() const {
   return impl_->group;
 }
 AgentId World::id_at(size_t index) const {
+  if (index >= impl_->px.size()) return AgentId{};  // invalid
   return impl_->id_of(static_cast<uint32_t>(index));
 }
 std::optional<size_t> World::index_of(AgentId id) const {
@@ -1258,8 +1331,17 @@ const TickProfile& World::profile() const {
 unsigned World::thread_count() const {
   return impl_->pool.size();
 }
-ForceParams& World::force_params() {
+const ForceParams& World::force_params() const {
   return impl_->fp;
+}
+Status World::set_force_params(const ForceParams& params) {
+  if (Status st = Impl::validate_forces(params); !st.ok()) return st;
+  if (params.cutoff != impl_->fp.cutoff)
+    return Status::error(
+        ErrorCode::InvalidArgument,
+        "set_force_params: cutoff sets the grid and wall lists; it is fixed per world");
+  impl_->fp = params;
+  return Status::success();
 }
 
 }  // namespace throng::sim

@@ -143,8 +143,10 @@ public:
   [[nodiscard]] const TickProfile& profile() const;
   [[nodiscard]] unsigned thread_count() const;
 
-  // Mutable force parameters, for experiments and tests (e.g. switching the sliding fix).
-  ForceParams& force_params();
+  // Force parameters, changeable between ticks (experiments, tests, an operator's console).
+  // Refuses invalid values, and any change of cutoff (it sizes the grid and wall lists).
+  [[nodiscard]] const ForceParams& force_params() const;
+  Status set_force_params(const ForceParams& params);
 
 private:
   struct Impl;
