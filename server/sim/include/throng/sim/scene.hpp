@@ -85,7 +85,7 @@ struct SpawnerDesc {
   uint32_t plan = 0;     // index into SceneDesc::plans
   uint32_t initial = 0;  // agents placed at load
   float rate = 0.0f;     // agents per second afterwards (0: none)
-  uint32_t total = 0;    // cap on agents emitted by rate (0: unlimited while alive < initial)
+  uint32_t total = 0;    // cap on agents emitted by rate (0: no cap)
   GroupSizes groups;
 };
 
