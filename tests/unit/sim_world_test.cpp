@@ -296,3 +296,31 @@ TEST(ThreadPool, RethrowsATasksExceptionAfterAllTasksFinish) {
   pool.run(10, [&](size_t) { again.fetch_add(1); });  // still usable
   EXPECT_EQ(again.load(), 10);
 }
+
+// Large enough that the grid's counting sort runs in several chunks and its scan in several
+// blocks (>= 2,048 agents per chunk, >= 4,096 cells per block): the parallel paths must give
+// the same world as the serial one.
+TEST(World, MultiChunkGridGivesTheSameWorldAsOneThread) {
+  SceneDesc s;
+  s.name = "field";
+  s.bounds = {{0, 0}, {200, 200}};  // 10,000 grid cells of 2 m
+  s.goals = {{"w", Area::make_rect({1, 1}, {20, 199}), {}},
+             {"e", Area::make_rect({180, 1}, {199, 199}), {}}};
+  PlanDesc p;
+  p.name = "cross";
+  p.goals = {0, 1};
+  s.plans = {p};
+  SpawnerDesc sp;
+  sp.name = "all";
+  sp.area = Area::make_rect({1, 1}, {199, 199});
+  sp.initial = 8000;
+  sp.groups = {{1, 2, 3}, {0.5f, 0.3f, 0.2f}};
+  s.spawners = {sp};
+  World one = make(s, 1), four = make(s, 4);
+  for (int t = 0; t < 100; ++t) {
+    one.step();
+    four.step();
+  }
+  EXPECT_EQ(one.state_hash(), four.state_hash());
+  EXPECT_EQ(four.thread_count(), 4u);
+}
