@@ -10,10 +10,14 @@
 #include <string>
 #include <vector>
 
+#include "support/scene_builder.hpp"
 #include "throng/scene/scene_loader.hpp"
 #include "throng/sim/world.hpp"
 
 using namespace throng::sim;
+using throng::test::make_plan;
+using throng::test::make_spawner;
+using throng::test::walled_scene;
 
 namespace {
 
@@ -28,11 +32,6 @@ World make(const SceneDesc& s, unsigned threads = 2) {
   auto w = World::create(s, WorldOptions{threads});
   EXPECT_TRUE(w.ok()) << (w.ok() ? "" : w.error().message);
   return std::move(*w);
-}
-
-void box_walls(SceneDesc& s, Vec2 lo, Vec2 hi) {
-  const Vec2 c[4] = {lo, {hi.x, lo.y}, hi, {lo.x, hi.y}};
-  for (int i = 0; i < 4; ++i) s.walls.push_back({c[i], c[(i + 1) % 4]});
 }
 
 float speed_of(const World& w, size_t i) {
@@ -157,25 +156,15 @@ INSTANTIATE_TEST_SUITE_P(SlidingFix, HeadOn, ::testing::Values(false, true),
 
 // 2. Medium density, 1 agent/m^2, four crossing flows: bodies barely overlap.
 TEST(Density, OneAgentPerSquareMetreOverlapsLessThanTenCentimetres) {
-  SceneDesc s;
-  s.name = "square";
-  s.bounds = {{0, 0}, {20, 20}};
-  box_walls(s, s.bounds.min, s.bounds.max);
+  SceneDesc s = walled_scene("square", {{0, 0}, {20, 20}});
   s.goals = {{"w", Area::make_rect({0.5f, 0.5f}, {3, 19.5f}), {}},
              {"e", Area::make_rect({17, 0.5f}, {19.5f, 19.5f}), {}},
              {"s", Area::make_rect({0.5f, 0.5f}, {19.5f, 3}), {}},
              {"n", Area::make_rect({0.5f, 17}, {19.5f, 19.5f}), {}}};
-  PlanDesc p;
-  p.name = "cross";
-  p.goals = {0, 1, 2, 3};
-  p.order = PlanOrder::Random;
-  s.plans = {p};
-  SpawnerDesc sp;
-  sp.name = "all";
-  sp.area = Area::make_rect({0.5f, 0.5f}, {19.5f, 19.5f});
-  sp.initial = 400;  // 400 agents on 400 m^2
-  sp.groups = {{1, 2}, {0.7f, 0.3f}};
-  s.spawners = {sp};
+  s.plans = {make_plan("cross", {0, 1, 2, 3}, PlanOrder::Random)};
+  // 400 agents on 400 m^2
+  s.spawners = {make_spawner("all", Area::make_rect({0.5f, 0.5f}, {19.5f, 19.5f}), 400,
+                             {{1, 2}, {0.7f, 0.3f}})};
   World w = make(s);
   ASSERT_EQ(w.size(), 400u);
   w.step(120);  // let the initial placement settle
@@ -197,22 +186,13 @@ TEST(Density, OneAgentPerSquareMetreOverlapsLessThanTenCentimetres) {
 
 // 3. Groups of 2 and 3 at low density walk close together, abreast or in a V.
 TEST(Groups, WalkCloseAndAbreast) {
-  SceneDesc s;
-  s.name = "promenade";
-  s.bounds = {{0, 0}, {80, 40}};
-  box_walls(s, s.bounds.min, s.bounds.max);
+  SceneDesc s = walled_scene("promenade", {{0, 0}, {80, 40}});
   s.goals = {{"w", Area::make_rect({1, 1}, {5, 39}), {}},
              {"e", Area::make_rect({75, 1}, {79, 39}), {}}};
-  PlanDesc p;
-  p.name = "back_and_forth";
-  p.goals = {1, 0};
-  s.plans = {p};
-  SpawnerDesc sp;
-  sp.name = "west";
-  sp.area = Area::make_rect({6, 2}, {20, 38});
-  sp.initial = 120;  // ~0.2 agents/m^2 where they walk
-  sp.groups = {{2, 3}, {0.5f, 0.5f}};
-  s.spawners = {sp};
+  s.plans = {make_plan("back_and_forth", {1, 0})};
+  // ~0.2 agents/m^2 where they walk
+  s.spawners = {
+      make_spawner("west", Area::make_rect({6, 2}, {20, 38}), 120, {{2, 3}, {0.5f, 0.5f}})};
   World w = make(s);
   w.step(600);  // 10 s to form up
   double dist_sum = 0.0, angle_sum = 0.0;
@@ -282,23 +262,12 @@ TEST(Groups, WalkCloseAndAbreast) {
 
 // 4. A tracked person walking straight through a crowd is avoided like any agent.
 TEST(Tracked, VirtualAgentsMakeWayForATrackedPerson) {
-  SceneDesc s;
-  s.name = "lobby";
-  s.bounds = {{0, 0}, {30, 20}};
-  box_walls(s, s.bounds.min, s.bounds.max);
+  SceneDesc s = walled_scene("lobby", {{0, 0}, {30, 20}});
   s.goals = {{"a", Area::make_rect({1, 1}, {29, 6}), {}},
              {"b", Area::make_rect({1, 14}, {29, 19}), {}}};
-  PlanDesc p;
-  p.name = "wander";
-  p.goals = {0, 1};
-  p.dwell_min = 0.0f;
-  p.dwell_max = 3.0f;
-  s.plans = {p};
-  SpawnerDesc sp;
-  sp.name = "all";
-  sp.area = Area::make_rect({1, 1}, {29, 19});
-  sp.initial = 300;  // 0.5 agents/m^2
-  s.spawners = {sp};
+  s.plans = {make_plan("wander", {0, 1})};
+  s.plans[0].dwell_max = 3.0f;
+  s.spawners = {make_spawner("all", Area::make_rect({1, 1}, {29, 19}), 300)};  // 0.5 agents/m^2
   World w = make(s);
   w.step(120);
   AgentSpawn ts;
@@ -351,17 +320,10 @@ TEST(Stability, JamAtADoorForTenMinutes) {
   s.walls = {{{0, 0}, {14, 0}}, {{14, 0}, {14, 10}},   {{14, 10}, {0, 10}},
              {{0, 10}, {0, 0}}, {{10, 0}, {10, 4.4f}}, {{10, 5.6f}, {10, 10}}};
   s.goals = {{"exit", Area::make_rect({12, 0.5f}, {13.5f, 9.5f}), {}}};
-  PlanDesc out;
-  out.name = "out";
-  out.goals = {0};
-  out.end = PlanEnd::Sink;
-  out.respawn = true;  // who leaves comes back in: the jam lasts
-  s.plans = {out};
-  SpawnerDesc sp;
-  sp.name = "room";
-  sp.area = Area::make_rect({0.3f, 0.3f}, {9.7f, 9.7f});
-  sp.initial = 400;  // 4 agents/m^2: bodies of 0.25-0.35 m radius overlap from the start
-  s.spawners = {sp};
+  s.plans = {make_plan("out", {0}, PlanOrder::Sequence, PlanEnd::Sink)};
+  s.plans[0].respawn = true;  // who leaves comes back in: the jam lasts
+  // 4 agents/m^2: bodies of 0.25-0.35 m radius overlap from the start
+  s.spawners = {make_spawner("room", Area::make_rect({0.3f, 0.3f}, {9.7f, 9.7f}), 400)};
   World w = make(s);
   ASSERT_EQ(w.size(), 400u);
   AgentSpawn ts;

@@ -9,39 +9,27 @@
 #include <stdexcept>
 #include <vector>
 
+#include "support/scene_builder.hpp"
 #include "thread_pool.hpp"
 #include "throng/sim/world.hpp"
 
 using namespace throng::sim;
+using throng::test::add_box_walls;
+using throng::test::make_plan;
+using throng::test::make_spawner;
+using throng::test::walled_scene;
 
 namespace {
 
 // A 30 x 20 m room with a pillar, two goals and one wandering spawner.
 SceneDesc small_scene(uint32_t agents = 300) {
-  SceneDesc s;
-  s.name = "room";
-  s.bounds = {{0, 0}, {30, 20}};
-  const Vec2 c[4] = {{0, 0}, {30, 0}, {30, 20}, {0, 20}};
-  for (int i = 0; i < 4; ++i) s.walls.push_back({c[i], c[(i + 1) % 4]});
-  s.walls.push_back({{14, 8}, {16, 8}});
-  s.walls.push_back({{16, 8}, {16, 12}});
-  s.walls.push_back({{16, 12}, {14, 12}});
-  s.walls.push_back({{14, 12}, {14, 8}});
+  SceneDesc s = walled_scene("room", {{0, 0}, {30, 20}});
+  add_box_walls(s, {14, 8}, {16, 12});  // the pillar
   s.goals.push_back({"west", Area::make_rect({1, 1}, {5, 19}), {}});
   s.goals.push_back({"east", Area::make_rect({25, 1}, {29, 19}), {}});
-  PlanDesc wander;
-  wander.name = "wander";
-  wander.goals = {0, 1};
-  wander.order = PlanOrder::Sequence;
-  wander.end = PlanEnd::Loop;
-  s.plans.push_back(wander);
-  SpawnerDesc sp;
-  sp.name = "all";
-  sp.area = Area::make_rect({1, 1}, {29, 7});
-  sp.plan = 0;
-  sp.initial = agents;
-  sp.groups = {{1, 2, 3}, {0.5f, 0.3f, 0.2f}};
-  s.spawners.push_back(sp);
+  s.plans = {make_plan("wander", {0, 1})};
+  s.spawners = {make_spawner("all", Area::make_rect({1, 1}, {29, 7}), agents,
+                             {{1, 2, 3}, {0.5f, 0.3f, 0.2f}})};
   return s;
 }
 
@@ -306,16 +294,9 @@ TEST(World, MultiChunkGridGivesTheSameWorldAsOneThread) {
   s.bounds = {{0, 0}, {200, 200}};  // 10,000 grid cells of 2 m
   s.goals = {{"w", Area::make_rect({1, 1}, {20, 199}), {}},
              {"e", Area::make_rect({180, 1}, {199, 199}), {}}};
-  PlanDesc p;
-  p.name = "cross";
-  p.goals = {0, 1};
-  s.plans = {p};
-  SpawnerDesc sp;
-  sp.name = "all";
-  sp.area = Area::make_rect({1, 1}, {199, 199});
-  sp.initial = 8000;
-  sp.groups = {{1, 2, 3}, {0.5f, 0.3f, 0.2f}};
-  s.spawners = {sp};
+  s.plans = {make_plan("cross", {0, 1})};
+  s.spawners = {make_spawner("all", Area::make_rect({1, 1}, {199, 199}), 8000,
+                             {{1, 2, 3}, {0.5f, 0.3f, 0.2f}})};
   World one = make(s, 1), four = make(s, 4);
   for (int t = 0; t < 100; ++t) {
     one.step();
