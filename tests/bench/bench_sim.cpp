@@ -100,9 +100,7 @@ SceneDesc tiled_plaza(int64_t n) {
       const auto plan0 = static_cast<uint32_t>(s.plans.size());
       for (const auto& wall : tile.walls) s.walls.push_back({wall.a + off, wall.b + off});
       for (GoalDesc g : tile.goals) {
-        g.area.rect.min = g.area.rect.min + off;
-        g.area.rect.max = g.area.rect.max + off;
-        g.area.center = g.area.center + off;
+        g.area = g.area.translated(off);
         g.field_bounds = Rect{tile.bounds.min + off, tile.bounds.max + off};  // this tile only
         s.goals.push_back(g);
       }
@@ -111,9 +109,7 @@ SceneDesc tiled_plaza(int64_t n) {
         s.plans.push_back(p);
       }
       for (SpawnerDesc sp : tile.spawners) {
-        sp.area.rect.min = sp.area.rect.min + off;
-        sp.area.rect.max = sp.area.rect.max + off;
-        sp.area.center = sp.area.center + off;
+        sp.area = sp.area.translated(off);
         sp.plan += plan0;
         sp.initial = static_cast<uint32_t>(std::floor(sp.initial * scale));
         placed += sp.initial;

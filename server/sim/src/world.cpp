@@ -36,6 +36,7 @@
 #include <limits>
 #include <numeric>
 #include <string>
+#include <type_traits>
 #include <unordered_map>
 
 #include "forces.hpp"
@@ -167,6 +168,13 @@ struct World::Impl {
   std::vector<uint32_t> slot_of;  // dense -> slot
   std::vector<uint32_t> cell_of;
 
+  // Calls f on every per-agent column: what moves, is removed or reordered together.
+  template <typename F>
+  void for_each_column(F&& f) {
+    f(px), f(py), f(vx), f(vy), f(rad), f(v0), f(ax), f(ay), f(vmax);
+    f(kind), f(group), f(slot_of), f(cell_of);
+  }
+
   // ---- ids ----
   std::vector<uint32_t> slot_index;  // slot -> dense, kInvalid when free
   std::vector<uint32_t> slot_gen;
@@ -181,8 +189,8 @@ struct World::Impl {
   // ---- grid ----
   std::vector<uint32_t> cell_start, cell_items;
   std::vector<uint32_t> chunk_counts;  // per chunk, per cell
-  std::vector<uint32_t> scratch_u32;
-  std::vector<float> scratch_f32;
+  std::vector<uint32_t> block_sums;    // grid: prefix sums of blocks of cells
+  std::vector<uint32_t> task_cells;    // forces: first cell of each task
 
   // ---- spawners ----
   struct SpawnerState {
@@ -220,7 +228,7 @@ struct World::Impl {
     return Status::success();
   }
 
-  Status validate_crowd_and_spawners() const {
+  Status validate_scene_content() const {
     const CrowdDesc& c = scene.crowd;
     const auto bad = [](const std::string& what) {
       return Status::error(ErrorCode::InvalidScene, what);
@@ -241,13 +249,25 @@ struct World::Impl {
       if (!(fb.width() > 0.0f && fb.height() > 0.0f) || !(cells <= 16.0e6))
         return bad("goal '" + g.name + "': field bounds empty or over 16M cells");
     }
-    for (const auto& plan : scene.plans)
+    for (const auto& plan : scene.plans) {
+      if (plan.goals.empty()) return bad("plan '" + plan.name + "' has no goals");
+      for (uint32_t g : plan.goals)
+        if (g >= scene.goals.size()) return bad("plan '" + plan.name + "' names a missing goal");
       if (!(finite_nonneg(plan.dwell_min) && plan.dwell_min <= plan.dwell_max &&
             std::isfinite(plan.dwell_max)))
         return bad("plan '" + plan.name + "': dwell must satisfy 0 <= min <= max");
-    for (const auto& sp : scene.spawners)
+    }
+    for (const auto& sp : scene.spawners) {
+      if (sp.plan >= scene.plans.size() && sp.plan != kNoPlan)
+        return bad("spawner '" + sp.name + "' names a missing plan");
+      if (sp.groups.sizes.empty() || sp.groups.sizes.size() != sp.groups.weights.size())
+        return bad("spawner '" + sp.name + "': bad group sizes");
+      for (uint32_t n : sp.groups.sizes)
+        if (n == 0 || n > kMaxGroupSize)
+          return bad("spawner '" + sp.name + "': group size out of range");
       if (!(finite_nonneg(sp.rate) && sp.rate <= 10000.0f))
         return bad("spawner '" + sp.name + "': rate must be in [0, 10000] agents/s");
+    }
     return Status::success();
   }
 
@@ -258,7 +278,7 @@ struct World::Impl {
     if (!(dt > 0.0 && dt <= 0.1))
       return Status::error(ErrorCode::InvalidScene, "dt must be in (0, 0.1] s");
     if (Status st = validate_forces(fp); !st.ok()) return st;
-    if (Status st = validate_crowd_and_spawners(); !st.ok()) return st;
+    if (Status st = validate_scene_content(); !st.ok()) return st;
     cell = fp.cutoff;
     origin = b.min;
     const double cells_x = std::ceil(b.width() / cell), cells_y = std::ceil(b.height() / cell);
@@ -274,25 +294,6 @@ struct World::Impl {
     cell_walls = build_wall_lists(walls, origin, cell, gnx, gny, fp.cutoff, /*open_border=*/true);
     cell_start.assign(size_t{gnx} * gny + 1, 0);
 
-    for (const auto& plan : scene.plans) {
-      if (plan.goals.empty())
-        return Status::error(ErrorCode::InvalidScene, "plan '" + plan.name + "' has no goals");
-      for (uint32_t g : plan.goals)
-        if (g >= scene.goals.size())
-          return Status::error(ErrorCode::InvalidScene,
-                               "plan '" + plan.name + "' names a missing goal");
-    }
-    for (const auto& sp : scene.spawners) {
-      if (sp.plan >= scene.plans.size() && sp.plan != kNoPlan)
-        return Status::error(ErrorCode::InvalidScene,
-                             "spawner '" + sp.name + "' names a missing plan");
-      if (sp.groups.sizes.empty() || sp.groups.sizes.size() != sp.groups.weights.size())
-        return Status::error(ErrorCode::InvalidScene, "spawner '" + sp.name + "': bad group sizes");
-      for (uint32_t n : sp.groups.sizes)
-        if (n == 0 || n > kMaxGroupSize)
-          return Status::error(ErrorCode::InvalidScene,
-                               "spawner '" + sp.name + "': group size out of range");
-    }
     // Navigation fields only matter where walls can stand between an agent and its goal.
     fields.resize(scene.goals.size());
     if (!scene.walls.empty()) {
@@ -366,11 +367,13 @@ struct World::Impl {
       }
     }
     if (g.leader.valid() && g.leader.slot == slot) g.leader = {};
-    if (g.count == 0) {
-      g.alive = false;
-      free_groups.push_back(gid);
-      --live_groups;
-    }
+    if (g.count == 0) free_group(gid);
+  }
+
+  void free_group(GroupId gid) {
+    groups[gid].alive = false;
+    free_groups.push_back(gid);
+    --live_groups;
   }
 
   // ---- agents --------------------------------------------------------------------------------
@@ -439,27 +442,11 @@ struct World::Impl {
     const uint32_t slot = slot_of[i];
     remove_member(group[i], slot);
     const auto last = static_cast<uint32_t>(px.size() - 1);
-    if (i != last) {
-      px[i] = px[last];
-      py[i] = py[last];
-      vx[i] = vx[last];
-      vy[i] = vy[last];
-      rad[i] = rad[last];
-      v0[i] = v0[last];
-      ax[i] = ax[last];
-      ay[i] = ay[last];
-      vmax[i] = vmax[last];
-      kind[i] = kind[last];
-      group[i] = group[last];
-      slot_of[i] = slot_of[last];
-      cell_of[i] = cell_of[last];
-      slot_index[slot_of[i]] = i;
-    }
-    for (auto* v : {&px, &py, &vx, &vy, &rad, &v0, &ax, &ay, &vmax}) v->pop_back();
-    kind.pop_back();
-    group.pop_back();
-    slot_of.pop_back();
-    cell_of.pop_back();
+    for_each_column([&](auto& column) {  // swap-remove: the last agent takes index i
+      column[i] = column[last];
+      column.pop_back();
+    });
+    if (i != last) slot_index[slot_of[i]] = i;
     slot_index[slot] = kInvalid;
     ++slot_gen[slot];  // the old id is now stale forever
     free_slots.push_back(slot);
@@ -501,11 +488,7 @@ struct World::Impl {
       s.group = g;
       if (spawn(s).ok()) placed.add(best, r);
     }
-    if (groups[g].count == 0 && groups[g].alive) {  // nothing could be placed
-      groups[g].alive = false;
-      free_groups.push_back(g);
-      --live_groups;
-    }
+    if (groups[g].count == 0 && groups[g].alive) free_group(g);  // nothing could be placed
   }
 
   Placement placement_near(const Area& area) const {
@@ -599,18 +582,18 @@ struct World::Impl {
     // Scan in parallel over blocks of cells: block totals, then a scan of the totals.
     const size_t blocks = std::min<size_t>(pool.size() * 4, std::max<size_t>(1, cells / 4096));
     const size_t bper = (cells + blocks - 1) / blocks;
-    scratch_u32.assign(blocks + 1, 0);
+    block_sums.assign(blocks + 1, 0);
     pool.run(blocks, [&](size_t b) {
       uint32_t sum = 0;
       const size_t e = std::min(cells, (b + 1) * bper);
       for (size_t cl = b * bper; cl < e; ++cl)
         for (size_t c = 0; c < chunks; ++c) sum += chunk_counts[c * cells + cl];
-      scratch_u32[b + 1] = sum;
+      block_sums[b + 1] = sum;
     });
-    for (size_t b = 0; b < blocks; ++b) scratch_u32[b + 1] += scratch_u32[b];
+    for (size_t b = 0; b < blocks; ++b) block_sums[b + 1] += block_sums[b];
     cell_start.resize(cells + 1);
     pool.run(blocks, [&](size_t b) {
-      uint32_t run = scratch_u32[b];
+      uint32_t run = block_sums[b];
       const size_t e = std::min(cells, (b + 1) * bper);
       for (size_t cl = b * bper; cl < e; ++cl) {
         cell_start[cl] = run;
@@ -632,23 +615,13 @@ struct World::Impl {
     });
   }
 
-  template <typename T>
-  void permute(std::vector<T>& v, std::vector<T>& tmp) {
-    tmp.resize(v.size());
-    for (size_t k = 0; k < v.size(); ++k) tmp[k] = v[cell_items[k]];
-    v.swap(tmp);
-  }
-
   // Puts the agent arrays in cell order; afterwards cell_items is the identity.
   void reorder() {
-    std::vector<float> tf;
-    for (auto* v : {&px, &py, &vx, &vy, &rad, &v0, &ax, &ay, &vmax}) permute(*v, tf);
-    std::vector<uint32_t> tu;
-    permute(group, tu);
-    permute(slot_of, tu);
-    permute(cell_of, tu);
-    std::vector<AgentKind> tk;
-    permute(kind, tk);
+    for_each_column([&](auto& column) {
+      std::remove_reference_t<decltype(column)> sorted(column.size());
+      for (size_t k = 0; k < column.size(); ++k) sorted[k] = column[cell_items[k]];
+      column.swap(sorted);
+    });
     for (uint32_t k = 0; k < px.size(); ++k) {
       slot_index[slot_of[k]] = k;
       cell_items[k] = k;
@@ -961,7 +934,7 @@ struct World::Impl {
     const size_t n = px.size();
     // Tasks are ranges of cells holding about equal numbers of agents.
     const size_t tasks = std::clamp<size_t>(n / 512, 1, size_t{pool.size()} * 8);
-    std::vector<uint32_t>& bounds = scratch_u32;
+    std::vector<uint32_t>& bounds = task_cells;
     bounds.assign(tasks + 1, 0);
     bounds[tasks] = static_cast<uint32_t>(cells);
     for (size_t t = 1; t < tasks; ++t) {

@@ -39,6 +39,9 @@ struct Area {
       return {{center.x - radius, center.y - radius}, {center.x + radius, center.y + radius}};
     return rect;
   }
+  [[nodiscard]] Area translated(Vec2 d) const {
+    return Area{{rect.min + d, rect.max + d}, center + d, radius};
+  }
   static Area make_rect(Vec2 lo, Vec2 hi) { return Area{{lo, hi}, {}, 0.0f}; }
   static Area make_circle(Vec2 c, float r) { return Area{{}, c, r}; }
 };
