@@ -1,1 +1,4 @@
-# The render client and load-test bots (issues "Render client", "Protocol and networking").
+# Client side: the network library every client uses, and the load-test bots. The render
+# client (issue "Render client") joins here.
+add_subdirectory(net)
+add_subdirectory(bots)

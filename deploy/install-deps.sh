@@ -15,6 +15,8 @@ packages=(
   libimgui-dev libstb-dev xvfb
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # fuzzing (libFuzzer comes with clang's runtime)
+  clang libclang-rt-14-dev
 )
 
 missing=()

@@ -1,1 +1,15 @@
-# The wire protocol library (issue "Protocol and networking") lands here with protocol/SPEC.md.
+# throng_protocol: the wire format shared by server and clients (protocol/SPEC.md). No OpenCV,
+# no Asio: bytes in, values or drop reasons out. libsodium for tokens, MACs and AEAD.
+add_library(throng_protocol
+  src/bytes.cpp
+  src/expected.cpp
+  src/crypto.cpp
+  src/sequence.cpp
+  src/control.cpp
+  src/packet.cpp
+  src/snapshot.cpp
+)
+add_library(throng::protocol ALIAS throng_protocol)
+target_include_directories(throng_protocol PUBLIC include PRIVATE src)
+target_link_libraries(throng_protocol PRIVATE PkgConfig::SODIUM)
+throng_target_defaults(throng_protocol)

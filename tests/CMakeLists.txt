@@ -31,6 +31,10 @@ if(THRONG_BUILD_TESTS)
     THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>")
   add_dependencies(throng_server_tests throng-server)
 
+  include(protocol.cmake)  # protocol codec, messages, crypto; fuzz smoke runs
+  include(net.cmake)       # server networking, security
+  include(client.cmake)    # client library, bots, loopback and lossy-relay integration
+
   # The force kernel must stay vectorised (GCC reports which loops it vectorised).
   if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
     add_test(NAME SimKernelIsVectorised

@@ -1,0 +1,5 @@
+# throng-bots: many clients in one process for load tests.
+add_executable(throng-bots main.cpp)
+target_link_libraries(throng-bots PRIVATE throng::client_net nlohmann_json::nlohmann_json
+                                          spdlog::spdlog CLI11::CLI11)
+throng_target_defaults(throng-bots)

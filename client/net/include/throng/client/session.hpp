@@ -1,0 +1,101 @@
+#pragma once
+// Client side of the protocol (protocol/SPEC.md): connects over TCP (Hello → Welcome), then
+// UDP with the connect token (ConnectRequest → Challenge → ChallengeResponse), receives and
+// decodes snapshot parts against the baselines it holds, acks complete snapshots, and keeps an
+// interpolated world for rendering. Reconnects with exponential backoff when the server goes
+// away or restarts.
+//
+// Threading: a Session lives on the io_context it is given; run that context on one thread.
+// Methods marked [any thread] take an internal lock and may be called from a render thread.
+
+#include <cstdint>
+#include <functional>
+#include <memory>
+#include <optional>
+#include <string>
+#include <vector>
+
+#include <boost/asio/io_context.hpp>
+
+#include "throng/client/interpolation.hpp"
+#include "throng/protocol/control.hpp"
+#include "throng/protocol/packet.hpp"
+#include "throng/protocol/snapshot.hpp"
+
+namespace throng::client {
+
+struct ClientConfig {
+  std::string host = "127.0.0.1";
+  uint16_t port = 7777;
+  protocol::Role role = protocol::Role::Spectator;
+  std::string name = "client";
+  std::string credentials;  // operators only
+  // false: parse only packet and part headers, ack complete snapshots by sequence number and
+  // keep no world (load-test bots); true: decode every agent and keep baselines.
+  bool decode = true;
+  double interpolation_delay_s = 0.1;
+  double max_extrapolation_s = 0.2;
+  bool reconnect = true;
+  double reconnect_min_s = 0.25;
+  double reconnect_max_s = 5.0;
+  std::optional<protocol::Viewport> viewport;
+};
+
+enum class ConnectionState : uint8_t {
+  Idle,
+  Connecting,   // TCP connect + Hello sent
+  Handshaking,  // Welcome received, UDP handshake under way
+  Streaming,    // snapshots arriving
+  Backoff,      // waiting to reconnect
+  Rejected,     // the server said no (reason()); no reconnect
+  Stopped,
+};
+
+struct ClientStats {
+  uint64_t datagrams = 0, bytes = 0;          // UDP received
+  uint64_t parts = 0;                         // snapshot parts accepted
+  uint64_t snapshots = 0;                     // complete snapshots (acked)
+  uint64_t snapshots_missed = 0;              // sequence gaps never completed
+  uint64_t decoded_agents = 0;                // agents decoded (decode mode)
+  uint64_t full_snapshots = 0;                // received without a baseline
+  uint64_t reconnects = 0;
+  std::array<uint64_t, protocol::kDropCount> drops{};
+  std::vector<float> age_ms;                  // per complete snapshot: receive − tick time
+  double rtt_ms = 0;
+};
+
+class Session {
+public:
+  Session(boost::asio::io_context& io, ClientConfig config);
+  ~Session();
+  Session(const Session&) = delete;
+  Session& operator=(const Session&) = delete;
+
+  void start();
+  void stop();  // Bye + Disconnect, no reconnect
+
+  [[nodiscard]] ConnectionState state() const;          // [any thread]
+  [[nodiscard]] std::string reason() const;             // Reject / Bye text [any thread]
+  void set_input(const protocol::ClientInput& input);   // players [any thread]
+  void set_viewport(const protocol::Viewport& viewport);  // [any thread]
+  void send_operator_command(const protocol::OperatorCommand& command);  // [any thread]
+
+  [[nodiscard]] std::optional<protocol::Welcome> welcome() const;  // [any thread]
+  [[nodiscard]] uint32_t leader_id() const;                        // kNoAgent until assigned
+  [[nodiscard]] ClientStats stats() const;                          // [any thread] (copy)
+  void take_age_samples(std::vector<float>& out);                  // moves age_ms out
+  [[nodiscard]] std::optional<protocol::ServerStats> server_stats() const;  // [any thread]
+  // Newest complete decoded snapshot (decode mode), or null. [any thread] (shared copy)
+  [[nodiscard]] protocol::ViewPtr latest_view() const;
+  // The world at `now` minus the interpolation delay. [any thread]
+  void sample(double now_s, std::vector<RenderAgent>& out) const;
+
+  std::function<void(const protocol::Event&)> on_event;                    // io thread
+  std::function<void(const protocol::OperatorResult&)> on_operator_result;  // io thread
+
+private:
+  struct Impl;
+  std::shared_ptr<Impl> impl_;
+};
+
+}  // namespace throng::client

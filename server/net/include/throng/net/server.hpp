@@ -1,0 +1,102 @@
+#pragma once
+// The server's network layer: TCP control channel + UDP snapshot stream (protocol/SPEC.md).
+//
+// Threading: the Server runs its own io_context on its own thread(s). The simulation thread
+// only calls publish(), publish_event(), record_tick(), assign_leader() and take_commands(),
+// none of which touches a socket or waits on one: they hand data over under a short mutex. A
+// client that stops reading fills its bounded TCP queue and is disconnected; UDP sends that
+// would block are dropped and counted. Nobody else slows down.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include "throng/protocol/control.hpp"
+#include "throng/protocol/packet.hpp"
+#include "throng/protocol/snapshot.hpp"
+#include "throng/sim/status.hpp"
+
+namespace throng::net {
+
+struct ServerConfig {
+  std::string bind_address = "127.0.0.1";  // loopback unless told otherwise
+  uint16_t port = 7777;                     // TCP and UDP; 0: any free port (tests)
+  uint32_t max_clients = 2000;
+  uint16_t snapshot_rate = 30;              // Hz; must divide the tick rate
+  uint32_t budget_bps = 2'000'000;          // per client, UDP payload bits per second
+  bool encrypt = false;                     // AEAD-seal server → client datagrams
+  std::string operator_secret;              // empty: operators are refused
+  double token_lifetime_s = 30.0;
+  size_t tcp_queue_bytes = 1u << 20;        // per client; full → disconnect (slow reader)
+  double udp_timeout_s = 10.0;              // no valid datagram for this long → session ends
+  double handshake_timeout_s = 10.0;        // Welcome → UDP handshake complete
+  double stats_interval_s = 1.0;            // ServerStats to every client
+  uint32_t baseline_window = 32;            // snapshots kept per client (Quake III keeps 32)
+};
+
+// One simulated tick's world, quantized, from the simulation thread.
+struct Frame {
+  uint32_t tick = 0;
+  uint64_t tick_time_us = 0;  // wall clock (Unix epoch, µs) when the tick completed
+  protocol::ViewPtr view;     // every agent; shared, immutable
+};
+
+// Requests from clients, for the simulation thread to apply (take_commands()).
+struct PlayerJoined {
+  uint32_t session = 0;
+  std::string name;
+};
+struct PlayerLeft {
+  uint32_t session = 0;
+};
+struct PlayerInput {
+  uint32_t session = 0;
+  protocol::ClientInput input;
+};
+struct OperatorRequest {
+  uint32_t session = 0;
+  protocol::OperatorCommand command;
+};
+using Command = std::variant<PlayerJoined, PlayerLeft, PlayerInput, OperatorRequest>;
+
+struct Counters {
+  uint32_t clients = 0;  // sessions with a TCP connection
+  uint32_t streaming = 0;  // sessions past the UDP handshake
+  uint64_t datagrams_in = 0, datagrams_out = 0, bytes_in = 0, bytes_out = 0;
+  uint64_t send_drops = 0;       // UDP sends that would have blocked
+  uint64_t slow_disconnects = 0; // TCP clients dropped for a full queue
+  uint64_t encodes = 0, encode_cache_hits = 0, full_snapshots = 0;
+  double encode_ms = 0;          // total time spent encoding snapshots
+  std::array<uint64_t, protocol::kDropCount> drops{};
+};
+
+class Server {
+public:
+  // Binds TCP and UDP on config.bind_address:config.port and starts the network thread.
+  static sim::Result<std::unique_ptr<Server>> start(const ServerConfig& config,
+                                                    const protocol::SceneInfo& scene,
+                                                    const protocol::Quantization& quantization);
+  ~Server();  // stops: sends Bye(ShuttingDown), closes sockets, joins the thread
+  Server(const Server&) = delete;
+  Server& operator=(const Server&) = delete;
+
+  [[nodiscard]] uint16_t port() const;  // the bound port (TCP and UDP share it)
+
+  void publish(Frame frame);  // every tick or every snapshot tick; sends at snapshot_rate
+  void publish_event(const protocol::Event& event);  // to every client
+  void assign_leader(uint32_t session, uint32_t leader_wire_id);  // player's LeaderAssigned
+  void send_operator_result(uint32_t session, const protocol::OperatorResult& result);
+  void record_tick(double tick_ms, bool late);  // feeds ServerStats
+  std::vector<Command> take_commands();
+
+  [[nodiscard]] Counters counters() const;
+
+private:
+  struct Impl;
+  explicit Server(std::unique_ptr<Impl> impl);
+  std::unique_ptr<Impl> impl_;
+};
+
+}  // namespace throng::net

@@ -1,0 +1,1 @@
+# Tests for the client module (registered with throng_test, see CMakeLists.txt).

@@ -1,0 +1,1 @@
+# Tests for the net module (registered with throng_test, see CMakeLists.txt).

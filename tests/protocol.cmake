@@ -1,0 +1,1 @@
+# Tests for the protocol module (registered with throng_test, see CMakeLists.txt).
