@@ -36,7 +36,8 @@ inline constexpr uint8_t kFlagLeader = 1u << 0;      // leads a group
 inline constexpr uint8_t kFlagPlayer = 1u << 1;      // steered by a connected player
 inline constexpr uint8_t kFlagHeadingFree = 1u << 2; // heading is its own, not the velocity's
 
-// One agent, quantized. 16 bytes, so a 10k-agent View is 160 kB.
+// One agent, quantized. 20 bytes (18 used, padded to 4-byte alignment), so a 10k-agent View
+// is 200 kB.
 struct AgentState {
   uint32_t id = kNoAgent;  // wire id; unique among live agents, never reused within 2^32 spawns
   uint16_t x = 0, y = 0;   // cm from bounds minimum
@@ -48,7 +49,7 @@ struct AgentState {
   uint8_t reserved = 0;
   friend bool operator==(const AgentState&, const AgentState&) = default;
 };
-static_assert(sizeof(AgentState) == 16);
+static_assert(sizeof(AgentState) == 20);
 
 struct View {
   uint32_t tick = 0;
