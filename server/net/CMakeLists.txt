@@ -1,7 +1,16 @@
 # throng_net: the server's network layer (Boost.Asio) and the bridge between the simulator and
-# the wire.
+# the wire. Linux only: datagrams go out with sendmmsg and come in with recvmmsg.
 add_library(throng_net
+  src/connection.cpp
+  src/control.cpp
+  src/datagram_batch.cpp
+  src/encode_cache.cpp
+  src/interest.cpp
+  src/scene_info.cpp
   src/server.cpp
+  src/snapshots.cpp
+  src/tick_stats.cpp
+  src/udp.cpp
   src/world_bridge.cpp
 )
 add_library(throng::net ALIAS throng_net)

@@ -7,6 +7,7 @@
 // client that stops reading fills its bounded TCP queue and is disconnected; UDP sends that
 // would block are dropped and counted. Nobody else slows down.
 
+#include <array>
 #include <cstdint>
 #include <memory>
 #include <string>
@@ -22,18 +23,18 @@ namespace throng::net {
 
 struct ServerConfig {
   std::string bind_address = "127.0.0.1";  // loopback unless told otherwise
-  uint16_t port = 7777;                     // TCP and UDP; 0: any free port (tests)
+  uint16_t port = 7777;                    // TCP and UDP; 0: any free port (tests)
   uint32_t max_clients = 2000;
-  uint16_t snapshot_rate = 30;              // Hz; must divide the tick rate
-  uint32_t budget_bps = 2'000'000;          // per client, UDP payload bits per second
-  bool encrypt = false;                     // AEAD-seal server → client datagrams
-  std::string operator_secret;              // empty: operators are refused
+  uint16_t snapshot_rate = 30;      // Hz; must divide the tick rate
+  uint32_t budget_bps = 2'000'000;  // per client, UDP payload bits per second
+  bool encrypt = false;             // AEAD-seal server → client datagrams
+  std::string operator_secret;      // empty: operators are refused
   double token_lifetime_s = 30.0;
-  size_t tcp_queue_bytes = 1u << 20;        // per client; full → disconnect (slow reader)
-  double udp_timeout_s = 10.0;              // no valid datagram for this long → session ends
-  double handshake_timeout_s = 10.0;        // Welcome → UDP handshake complete
-  double stats_interval_s = 1.0;            // ServerStats to every client
-  uint32_t baseline_window = 32;            // snapshots kept per client (Quake III keeps 32)
+  size_t tcp_queue_bytes = 1u << 20;  // per client; full → disconnect (slow reader)
+  double udp_timeout_s = 10.0;        // no valid datagram for this long → session ends
+  double handshake_timeout_s = 10.0;  // Welcome → UDP handshake complete
+  double stats_interval_s = 1.0;      // ServerStats to every client
+  uint32_t baseline_window = 32;      // snapshots kept per client (Quake III keeps 32)
 };
 
 // One simulated tick's world, quantized, from the simulation thread.
@@ -62,13 +63,17 @@ struct OperatorRequest {
 using Command = std::variant<PlayerJoined, PlayerLeft, PlayerInput, OperatorRequest>;
 
 struct Counters {
-  uint32_t clients = 0;  // sessions with a TCP connection
+  uint32_t clients = 0;    // sessions with a TCP connection
   uint32_t streaming = 0;  // sessions past the UDP handshake
   uint64_t datagrams_in = 0, datagrams_out = 0, bytes_in = 0, bytes_out = 0;
-  uint64_t send_drops = 0;       // UDP sends that would have blocked
-  uint64_t slow_disconnects = 0; // TCP clients dropped for a full queue
+  uint64_t send_drops = 0;        // UDP sends that would have blocked
+  uint64_t slow_disconnects = 0;  // TCP clients dropped for a full queue
   uint64_t encodes = 0, encode_cache_hits = 0, full_snapshots = 0;
-  double encode_ms = 0;          // total time spent encoding snapshots
+  double encode_ms = 0;           // total time spent encoding snapshots
+  uint64_t snapshot_ticks = 0;    // frames that went out to the clients
+  uint64_t frames_coalesced = 0;  // frames replaced by a newer one before the network took them
+  uint64_t budget_skips = 0;      // client snapshots skipped: bandwidth budget in debt
+  uint64_t per_client_views = 0;  // snapshots built per client (viewport or budget short)
   std::array<uint64_t, protocol::kDropCount> drops{};
 };
 
@@ -85,7 +90,7 @@ public:
   [[nodiscard]] uint16_t port() const;  // the bound port (TCP and UDP share it)
 
   void publish(Frame frame);  // every tick or every snapshot tick; sends at snapshot_rate
-  void publish_event(const protocol::Event& event);  // to every client
+  void publish_event(const protocol::Event& event);               // to every client
   void assign_leader(uint32_t session, uint32_t leader_wire_id);  // player's LeaderAssigned
   void send_operator_result(uint32_t session, const protocol::OperatorResult& result);
   void record_tick(double tick_ms, bool late);  // feeds ServerStats

@@ -4,7 +4,9 @@
 // operators' commands to the world on the simulation thread.
 
 #include <cstdint>
+#include <optional>
 #include <unordered_map>
+#include <unordered_set>
 #include <vector>
 
 #include "throng/net/server.hpp"
@@ -39,20 +41,44 @@ public:
   [[nodiscard]] bool paused() const { return paused_; }
   [[nodiscard]] uint32_t wire_id(sim::AgentId id);  // assigns on first use
 
+  // The wire tick of the next snapshot: world ticks plus ticks spent paused, so snapshot
+  // ticks keep advancing while the world stands still.
+  [[nodiscard]] uint32_t wire_tick() const;
+  [[nodiscard]] int32_t mode() const { return mode_; }  // last SetMode argument
+  [[nodiscard]] size_t player_count() const { return players_.size(); }
+  // The wire id of a player's leader (nullopt: no such player).
+  [[nodiscard]] std::optional<uint32_t> leader_wire_id(uint32_t session);
+
 private:
-  sim::World& world_;
-  BridgeConfig config_;
-  protocol::Quantization quant_;
-  bool paused_ = false;
-  uint32_t next_wire_id_ = 1;
-  std::unordered_map<uint64_t, uint32_t> wire_ids_;  // AgentId::packed() → wire id
   struct Player {
     sim::AgentId leader;
     sim::GroupId group = sim::kNoGroup;
     protocol::ClientInput input;
+    std::vector<sim::AgentId> followers;
+    uint8_t team = 0;
   };
-  std::unordered_map<uint32_t, Player> players_;  // by session
-  std::vector<uint16_t> headings_;                // last heading per slot, for stopped agents
+
+  void join(const PlayerJoined& joined, Server& server);
+  void leave(uint32_t session);
+  protocol::OperatorResult operate(const protocol::OperatorCommand& command, Server& server);
+  uint32_t assign_wire_id(sim::AgentId id, bool& is_new);
+  void forget_dead_ids();
+
+  sim::World& world_;
+  BridgeConfig config_;
+  protocol::Quantization quant_;
+  bool paused_ = false;
+  uint64_t paused_ticks_ = 0;
+  int32_t mode_ = 0;
+  uint32_t next_wire_id_ = 1;
+  uint8_t next_team_ = 1;
+  uint32_t snapshots_ = 0;
+  std::unordered_map<uint64_t, uint32_t> wire_ids_;        // AgentId::packed() → wire id
+  std::unordered_map<uint32_t, sim::AgentId> agents_;      // wire id → AgentId
+  std::unordered_map<uint32_t, Player> players_;           // by session
+  std::unordered_map<sim::GroupId, uint8_t> group_teams_;  // players' groups → team id
+  std::unordered_set<uint64_t> player_leaders_;            // AgentId::packed()
+  std::vector<uint16_t> headings_;  // last heading per slot, for stopped agents
 };
 
 }  // namespace throng::net

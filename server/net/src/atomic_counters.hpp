@@ -1,0 +1,56 @@
+#pragma once
+// The server's counters. Written by the network thread, read by anyone (Server::counters(),
+// the status line): relaxed atomics, since each figure stands alone and no reader needs a
+// consistent cut across them.
+
+#include <array>
+#include <atomic>
+#include <cstdint>
+
+#include "throng/net/server.hpp"
+
+namespace throng::net::detail {
+
+struct AtomicCounters {
+  std::atomic<uint32_t> clients{0}, streaming{0};
+  std::atomic<uint64_t> datagrams_in{0}, datagrams_out{0}, bytes_in{0}, bytes_out{0};
+  std::atomic<uint64_t> send_drops{0}, slow_disconnects{0};
+  std::atomic<uint64_t> encodes{0}, encode_cache_hits{0}, full_snapshots{0};
+  std::atomic<uint64_t> encode_ns{0};
+  std::atomic<uint64_t> snapshot_ticks{0}, frames_coalesced{0}, budget_skips{0};
+  std::atomic<uint64_t> per_client_views{0};
+  std::array<std::atomic<uint64_t>, protocol::kDropCount> drops{};
+
+  static void add(std::atomic<uint64_t>& c, uint64_t n = 1) {
+    c.fetch_add(n, std::memory_order_relaxed);
+  }
+  void drop(protocol::Drop reason) {
+    const auto i = static_cast<size_t>(reason);
+    if (i < drops.size()) add(drops[i]);
+  }
+
+  [[nodiscard]] Counters read() const {
+    constexpr auto r = std::memory_order_relaxed;
+    Counters c;
+    c.clients = clients.load(r);
+    c.streaming = streaming.load(r);
+    c.datagrams_in = datagrams_in.load(r);
+    c.datagrams_out = datagrams_out.load(r);
+    c.bytes_in = bytes_in.load(r);
+    c.bytes_out = bytes_out.load(r);
+    c.send_drops = send_drops.load(r);
+    c.slow_disconnects = slow_disconnects.load(r);
+    c.encodes = encodes.load(r);
+    c.encode_cache_hits = encode_cache_hits.load(r);
+    c.full_snapshots = full_snapshots.load(r);
+    c.encode_ms = static_cast<double>(encode_ns.load(r)) * 1e-6;
+    c.snapshot_ticks = snapshot_ticks.load(r);
+    c.frames_coalesced = frames_coalesced.load(r);
+    c.budget_skips = budget_skips.load(r);
+    c.per_client_views = per_client_views.load(r);
+    for (size_t i = 0; i < drops.size(); ++i) c.drops[i] = drops[i].load(r);
+    return c;
+  }
+};
+
+}  // namespace throng::net::detail

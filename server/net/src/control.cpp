@@ -1,0 +1,178 @@
+// The TCP control channel on the server: Hello → Welcome or Reject, operator commands, Bye,
+// and what a connection reports about itself (bad frames, a full queue, its end).
+
+#include <string>
+#include <type_traits>
+#include <variant>
+
+#include "address.hpp"
+#include "server_impl.hpp"
+#include "throng/protocol/version.hpp"
+
+namespace throng::net {
+
+using detail::Clock;
+using detail::Connection;
+using protocol::Drop;
+
+void Server::Impl::on_message(const std::shared_ptr<Connection>& c, protocol::ControlMessage m) {
+  if (stopping) return;
+  if (c->session == 0) {
+    if (const auto* hello = std::get_if<protocol::Hello>(&m)) {
+      on_hello(c, *hello);
+    } else {
+      drop(Drop::BadType);
+      reject(c, protocol::RejectCode::BadRequest, "the first message must be Hello");
+    }
+    return;
+  }
+  const auto it = sessions.find(c->session);
+  if (it == sessions.end()) return;
+  detail::Session& s = *it->second;
+  std::visit(
+      [&](auto& msg) {
+        using T = std::decay_t<decltype(msg)>;
+        if constexpr (std::is_same_v<T, protocol::OperatorCommand>) {
+          on_operator_command(s, msg);
+        } else if constexpr (std::is_same_v<T, protocol::Bye>) {
+          const uint32_t id = s.id;
+          c->session = 0;
+          c->close_after_flush();
+          remove_session(id);
+        } else if constexpr (std::is_same_v<T, protocol::Hello>) {
+          drop(Drop::BadValue);  // one Hello per connection
+        } else {
+          drop(Drop::BadType);  // server → client messages have no business here
+        }
+      },
+      m);
+}
+
+void Server::Impl::on_bad_frame(const std::shared_ptr<Connection>&, Drop reason) {
+  drop(reason);
+}
+
+void Server::Impl::on_overflow(const std::shared_ptr<Connection>&) {
+  detail::AtomicCounters::add(counters.slow_disconnects);
+}
+
+void Server::Impl::on_closed(const std::shared_ptr<Connection>& c) {
+  if (c->session != 0) {
+    remove_session(c->session);
+    c->session = 0;
+  }
+  connections.erase(c);
+  if (stopping && connections.empty()) io.stop();
+}
+
+void Server::Impl::reject(const std::shared_ptr<Connection>& c, protocol::RejectCode code,
+                          std::string reason) {
+  c->send(protocol::Reject{code, std::move(reason)});
+  c->close_after_flush();
+}
+
+bool Server::Impl::operator_secret_ok(const std::string& given) const {
+  if (config.operator_secret.empty()) return false;
+  // Compare keyed hashes of both, in constant time: neither the contents nor the length of
+  // the secret leak through timing.
+  const auto bytes = [](const std::string& s) {
+    return std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(s.data()), s.size());
+  };
+  const protocol::Mac want = protocol::packet_mac(compare_key, bytes(config.operator_secret));
+  const protocol::Mac got = protocol::packet_mac(compare_key, bytes(given));
+  return protocol::mac_equal(want, got);
+}
+
+uint32_t Server::Impl::new_session_id() {
+  for (;;) {
+    uint32_t id = 0;
+    protocol::random_bytes(std::span<uint8_t>(reinterpret_cast<uint8_t*>(&id), sizeof id));
+    if (id != 0 && !sessions.contains(id)) return id;
+  }
+}
+
+void Server::Impl::push_command(Command command) {
+  const std::lock_guard lock(command_mutex);
+  commands.push_back(std::move(command));
+}
+
+void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol::Hello& hello) {
+  if (hello.version != protocol::kProtocolVersion) {
+    drop(Drop::BadVersion);
+    reject(c, protocol::RejectCode::VersionMismatch,
+           "protocol version " + std::to_string(hello.version) +
+               " not supported; this server speaks " + std::to_string(protocol::kProtocolVersion));
+    return;
+  }
+  if (sessions.size() >= config.max_clients) {
+    reject(c, protocol::RejectCode::ServerFull,
+           "server full: " + std::to_string(config.max_clients) + " clients");
+    return;
+  }
+  if (hello.role == protocol::Role::Operator && !operator_secret_ok(hello.credentials)) {
+    drop(Drop::NotAllowed);
+    reject(c, protocol::RejectCode::BadCredentials,
+           config.operator_secret.empty() ? "this server accepts no operators"
+                                          : "operator credentials refused");
+    return;
+  }
+
+  auto s = std::make_unique<detail::Session>();
+  s->id = new_session_id();
+  s->role = hello.role;
+  s->name = hello.name;
+  s->connection = c;
+  s->welcomed = Clock::now();
+
+  protocol::TokenContents contents;
+  contents.session_id = s->id;
+  contents.client_ip = detail::token_ip(c->remote());
+  contents.expiry_unix_ms =
+      detail::unix_ms_now() + static_cast<uint64_t>(config.token_lifetime_s * 1000.0);
+  protocol::Welcome w;
+  w.session_id = s->id;
+  w.role = hello.role;
+  w.tick_rate = quant.tick_rate;
+  w.snapshot_rate = config.snapshot_rate;
+  w.udp_port = bound_port;
+  w.encrypted = config.encrypt;
+  w.budget_bps = config.budget_bps;
+  w.token_expiry_unix_ms = contents.expiry_unix_ms;
+  w.token = tokens->issue(contents);
+  w.session_key = tokens->session_key(w.token);
+  w.scene = scene;
+  s->key = w.session_key;
+
+  const uint32_t id = s->id;
+  c->session = id;
+  sessions.emplace(id, std::move(s));
+  counters.clients.fetch_add(1);
+  if (!c->send(w)) return;  // queue too small for the Welcome: the connection is gone
+  if (hello.role == protocol::Role::Player) push_command(PlayerJoined{id, hello.name});
+}
+
+void Server::Impl::on_operator_command(detail::Session& s, const protocol::OperatorCommand& cmd) {
+  const auto answer = [&](bool ok, std::string text) {
+    if (auto c = s.connection.lock())
+      c->send(protocol::OperatorResult{cmd.request_id, ok, std::move(text)});
+  };
+  if (s.role != protocol::Role::Operator) {
+    drop(Drop::NotAllowed);
+    answer(false, "only operators may send commands");
+    return;
+  }
+  if (cmd.op == protocol::OperatorOp::KickClient) {
+    const auto target = static_cast<uint32_t>(cmd.arg);
+    const auto it = sessions.find(target);
+    if (it == sessions.end()) {
+      answer(false, "no session " + std::to_string(target));
+      return;
+    }
+    answer(true, "kicked session " + std::to_string(target));  // before: it may be ourselves
+    end_session(*it->second, protocol::ByeReason::Kicked, "kicked by an operator");
+    return;
+  }
+  push_command(OperatorRequest{s.id, cmd});
+}
+
+}  // namespace throng::net

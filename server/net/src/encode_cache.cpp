@@ -1,0 +1,26 @@
+#include "encode_cache.hpp"
+
+#include <chrono>
+
+#include "clock.hpp"
+
+namespace throng::net::detail {
+
+EncodedPtr EncodeCache::get(const protocol::View* baseline, const protocol::View& target,
+                            uint64_t tick_time_us) {
+  const std::pair<const void*, const void*> key{baseline, &target};
+  if (const auto it = map_.find(key); it != map_.end()) {
+    AtomicCounters::add(counters_.encode_cache_hits);
+    return it->second;
+  }
+  const auto t0 = Clock::now();
+  auto encoded = std::make_shared<const protocol::EncodedSnapshot>(
+      protocol::encode_snapshot(quant_, baseline, target, tick_time_us));
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+  AtomicCounters::add(counters_.encodes);
+  AtomicCounters::add(counters_.encode_ns, static_cast<uint64_t>(ns));
+  map_.emplace(key, encoded);
+  return encoded;
+}
+
+}  // namespace throng::net::detail

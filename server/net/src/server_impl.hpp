@@ -1,0 +1,123 @@
+#pragma once
+// Server::Impl: everything the network thread owns, and the hand-off slots the simulation
+// thread writes under short locks (frame, commands, inputs, tick times). Its methods are
+// split by job over server.cpp (start, accept, timers, shutdown), control.cpp (the TCP
+// messages), udp.cpp (datagram checks and the handshake) and snapshots.cpp (building, encoding
+// and sending snapshots).
+
+#include <array>
+#include <cstdint>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
+#include <unordered_map>
+#include <unordered_set>
+#include <vector>
+
+#include <boost/asio/executor_work_guard.hpp>
+#include <boost/asio/io_context.hpp>
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/asio/ip/udp.hpp>
+#include <boost/asio/steady_timer.hpp>
+
+#include "atomic_counters.hpp"
+#include "connection.hpp"
+#include "datagram_batch.hpp"
+#include "encode_cache.hpp"
+#include "session.hpp"
+#include "throng/net/server.hpp"
+#include "throng/protocol/crypto.hpp"
+#include "tick_stats.hpp"
+
+namespace throng::net {
+
+struct Server::Impl final : detail::ConnectionOwner {
+  Impl(const ServerConfig& config, const protocol::SceneInfo& scene,
+       const protocol::Quantization& quantization);
+  ~Impl() override;
+
+  // ---- server.cpp ----
+  sim::Status bind();
+  void run();   // starts the network thread
+  void stop();  // from ~Server: Bye to all, bounded flush, join
+  void accept();
+  void housekeeping();
+  void send_stats();
+  void begin_shutdown();
+  // Bye, close after flushing, forget the session (PlayerLeft for players). `s` is gone after.
+  void end_session(detail::Session& s, protocol::ByeReason reason, const std::string& text);
+  void remove_session(uint32_t id);
+  void broadcast(const detail::FramePtr& frame);
+
+  // ---- control.cpp (ConnectionOwner) ----
+  void on_message(const std::shared_ptr<detail::Connection>& c,
+                  protocol::ControlMessage m) override;
+  void on_bad_frame(const std::shared_ptr<detail::Connection>& c, protocol::Drop reason) override;
+  void on_overflow(const std::shared_ptr<detail::Connection>& c) override;
+  void on_closed(const std::shared_ptr<detail::Connection>& c) override;
+  void on_hello(const std::shared_ptr<detail::Connection>& c, const protocol::Hello& hello);
+  void reject(const std::shared_ptr<detail::Connection>& c, protocol::RejectCode code,
+              std::string reason);
+  void on_operator_command(detail::Session& s, const protocol::OperatorCommand& cmd);
+  [[nodiscard]] bool operator_secret_ok(const std::string& given) const;
+  uint32_t new_session_id();
+  void push_command(Command command);
+
+  // ---- udp.cpp ----
+  void receive();
+  void on_datagram(std::span<const uint8_t> data, const boost::asio::ip::udp::endpoint& from,
+                   bool truncated);
+  void on_connect_request(detail::Session& s, std::span<const uint8_t> data,
+                          const protocol::PacketHeader& h,
+                          const boost::asio::ip::udp::endpoint& from);
+  void on_challenge_response(detail::Session& s, std::span<const uint8_t> data,
+                             const boost::asio::ip::udp::endpoint& from);
+  void on_client_update(detail::Session& s, std::span<const uint8_t> data);
+  void drop(protocol::Drop reason) { counters.drop(reason); }
+
+  // ---- snapshots.cpp ----
+  void on_frame();
+  void send_snapshot(detail::Session& s, const Frame& frame, detail::DatagramBatch& batch);
+
+  // ---- state ----
+  ServerConfig config;
+  protocol::SceneInfo scene;
+  protocol::Quantization quant;
+  uint32_t ticks_per_snapshot = 1;
+
+  // Declared first among the Asio objects, so destroyed after every socket and timer.
+  boost::asio::io_context io;
+  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> work;
+  boost::asio::ip::tcp::acceptor acceptor;
+  boost::asio::ip::udp::socket udp;
+  boost::asio::steady_timer housekeeping_timer;
+  boost::asio::steady_timer shutdown_timer;
+  std::thread thread;
+  uint16_t bound_port = 0;
+
+  detail::AtomicCounters counters;
+  detail::TickStats tick_stats;
+  std::unique_ptr<protocol::TokenAuthority> tokens;
+  protocol::SessionKey compare_key{};  // for constant-time secret comparison
+
+  // Network thread only.
+  std::unordered_set<std::shared_ptr<detail::Connection>> connections;
+  std::unordered_map<uint32_t, std::unique_ptr<detail::Session>> sessions;
+  detail::EncodeCache cache;
+  detail::Clock::time_point next_stats{};
+  bool stopping = false;
+  bool accepting = false;
+  uint32_t last_tick = 0;             // newest frame's tick (for events)
+  std::vector<uint8_t> recv_storage;  // receive buffers for recvmmsg
+
+  // Hand-off from the simulation thread.
+  std::mutex frame_mutex;
+  std::optional<Frame> frame_slot;
+  bool frame_posted = false;
+  std::mutex command_mutex;
+  std::vector<Command> commands;
+  std::unordered_map<uint32_t, protocol::ClientInput> pending_inputs;  // newest per session
+};
+
+}  // namespace throng::net
