@@ -7,7 +7,10 @@ add_library(throng_protocol
   src/sequence.cpp
   src/control.cpp
   src/packet.cpp
+  src/quantize.cpp
   src/snapshot.cpp
+  src/snapshot_encode.cpp
+  src/snapshot_decode.cpp
 )
 add_library(throng::protocol ALIAS throng_protocol)
 target_include_directories(throng_protocol PUBLIC include PRIVATE src)
