@@ -6,10 +6,19 @@
 // machine that cannot keep up would otherwise run ever longer bursts and never recover (the
 // "spiral of death"). Past that bound the remaining backlog is dropped and counted.
 //
+// Network (docs/networking.md): unless --no-net, the server listens on --bind (default
+// 127.0.0.1) at --port (default 7777; 0 picks a free one) for TCP and UDP alike, and logs
+// "listening on ADDR:PORT (tcp+udp)". The network runs on its own thread; each tick this
+// loop takes the clients' commands, applies them to the world, steps it (unless an operator
+// paused it), and on snapshot ticks hands the network one quantized view of the world.
+// Neither side ever waits on a socket.
+//
 // All logging goes to stderr (spdlog), which keeps stdout free for machine-readable output.
 //
 // Exit codes: 0 done or stopped by SIGINT/SIGTERM, 2 scene not loadable, 3 world not
-// creatable, 1 unexpected exception; bad command lines exit with CLI11's codes.
+// creatable, 4 network not startable (port in use, bad --bind address, snapshot rate that
+// does not divide the tick rate), 1 unexpected exception; bad command lines exit with
+// CLI11's codes.
 
 #include <algorithm>
 #include <chrono>
@@ -18,6 +27,7 @@
 #include <cstdint>
 #include <exception>
 #include <filesystem>
+#include <memory>
 #include <optional>
 #include <string>
 #include <thread>
@@ -26,6 +36,7 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include "net_runtime.hpp"
 #include "throng/scene/scene_loader.hpp"
 #include "throng/sim/scene.hpp"
 #include "throng/sim/status.hpp"
@@ -43,6 +54,7 @@ constexpr int kExitOk = 0;
 constexpr int kExitUnexpected = 1;
 constexpr int kExitSceneError = 2;
 constexpr int kExitWorldError = 3;
+constexpr int kExitNetError = 4;
 
 // Back-to-back ticks allowed before the backlog is dropped: enough to absorb a hiccup (a page
 // fault, a descheduled thread) without a visible jump, few enough to bound the catch-up time.
@@ -60,6 +72,7 @@ struct Options {
   unsigned threads = 0;  // 0: hardware threads
   std::string log_level = "info";
   double status_interval = 1.0;  // s of wall time between status lines
+  throng::app::NetOptions net;
 };
 
 // ---- Signals ------------------------------------------------------------------------------
@@ -123,6 +136,7 @@ void add_options(CLI::App& app, Options& options) {
                  "Seconds of wall time between status lines")
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
+  throng::app::add_net_options(app, options.net);
 }
 
 void configure_logging(const std::string& level_name) {
@@ -209,6 +223,13 @@ double seconds_between(Clock::time_point a, Clock::time_point b) {
   return std::chrono::duration<double>(b - a).count();
 }
 
+// Snapshot times travel as Unix microseconds, so clients can compute their age.
+uint64_t unix_us_now() {
+  return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                   std::chrono::system_clock::now().time_since_epoch())
+                                   .count());
+}
+
 // Counters for the whole run.
 struct RunTotals {
   uint64_t ticks = 0;
@@ -234,9 +255,16 @@ public:
     phase_sum_ += profile;
   }
 
-  void maybe_report(Clock::time_point now, const World& world, const RunTotals& totals) {
+  void maybe_report(Clock::time_point now, const World& world, const RunTotals& totals,
+                    const throng::net::Server* server) {
     if (now < next_report_) return;
-    report(now, world, totals);
+    std::string net;
+    if (server) {
+      const throng::net::Counters c = server->counters();
+      net = " | " + throng::app::net_status(c, net_before_, seconds_between(interval_start_, now));
+      net_before_ = c;
+    }
+    report(now, world, totals, net);
     reset(now, world.time());
   }
 
@@ -251,19 +279,20 @@ private:
     phase_sum_ = {};
   }
 
-  void report(Clock::time_point now, const World& world, const RunTotals& totals) const {
+  void report(Clock::time_point now, const World& world, const RunTotals& totals,
+              const std::string& net) const {
     const double n = ticks_ > 0 ? static_cast<double>(ticks_) : 1.0;
     const double wall = seconds_between(interval_start_, now);
     const double rtf = wall > 0.0 ? (world.time() - interval_sim_start_) / wall : 0.0;
     spdlog::info(
         "agents {} (virtual {}, tracked {}, remote {}) | tick {:.3f} ms mean, {:.3f} ms max "
         "[spawn {:.3f} grid {:.3f} groups {:.3f} forces {:.3f} integrate {:.3f} goals {:.3f}] | "
-        "sim {:.2f} s, wall {:.2f} s, rtf {:.2f} | late {}, dropped {} | threads {}",
+        "sim {:.2f} s, wall {:.2f} s, rtf {:.2f} | late {}, dropped {} | threads {}{}",
         world.size(), world.count(AgentKind::Virtual), world.count(AgentKind::Tracked),
         world.count(AgentKind::Remote), tick_ms_sum_ / n, tick_ms_max_, phase_sum_.spawn / n,
         phase_sum_.grid / n, phase_sum_.groups / n, phase_sum_.forces / n, phase_sum_.integrate / n,
         phase_sum_.goals / n, world.time(), seconds_between(run_start_, now), rtf, totals.late,
-        totals.dropped, world.thread_count());
+        totals.dropped, world.thread_count(), net);
   }
 
   Clock::time_point run_start_;
@@ -275,6 +304,7 @@ private:
   double tick_ms_sum_ = 0.0;
   double tick_ms_max_ = 0.0;
   TickProfile phase_sum_;
+  throng::net::Counters net_before_;
 };
 
 void log_summary(const World& world, const RunTotals& totals, double wall_s) {
@@ -298,7 +328,7 @@ bool limits_reached(const Options& options, const RunTotals& totals, Clock::time
   return false;
 }
 
-RunTotals run_loop(World& world, const Options& options) {
+RunTotals run_loop(World& world, const Options& options, throng::app::Net* net) {
   const Clock::time_point start = Clock::now();
   TickSchedule schedule{start, world.scene().sim.dt};
   StatusReporter reporter{start, options.status_interval};
@@ -307,6 +337,7 @@ RunTotals run_loop(World& world, const Options& options) {
   int burst = 0;  // ticks run back-to-back since the last sleep
 
   while (!stop_requested() && !limits_reached(options, totals, start)) {
+    bool late = false;
     if (!options.as_fast_as_possible) {
       const Clock::time_point deadline = schedule.deadline();
       const Clock::time_point now = Clock::now();
@@ -324,20 +355,31 @@ RunTotals run_loop(World& world, const Options& options) {
         burst = 0;
         continue;
       }
-      if (now - deadline > late_tolerance) ++totals.late;
+      late = now - deadline > late_tolerance;
+      if (late) ++totals.late;
     }
 
     const Clock::time_point tick_start = Clock::now();
-    world.step();
+    if (net) {
+      net->bridge->apply(net->server->take_commands(), *net->server);
+      net->bridge->before_step();
+    }
+    if (!net || !net->bridge->paused()) world.step();
+    if (net && net->bridge->wire_tick() % net->ticks_per_snapshot == 0) {
+      auto view = net->bridge->snapshot();
+      const uint32_t tick = view->tick;
+      net->server->publish(throng::net::Frame{tick, unix_us_now(), std::move(view)});
+    }
     const Clock::time_point tick_end = Clock::now();
     const double tick_ms = ms_between(tick_start, tick_end);
+    if (net) net->server->record_tick(tick_ms, late);
 
     schedule.advance();
     ++burst;
     ++totals.ticks;
     totals.tick_ms += tick_ms;
     reporter.record_tick(tick_ms, world.profile());
-    reporter.maybe_report(tick_end, world, totals);
+    reporter.maybe_report(tick_end, world, totals, net ? net->server.get() : nullptr);
   }
 
   if (stop_requested()) {
@@ -361,12 +403,30 @@ int run(const Options& options) {
     return kExitWorldError;
   }
 
+  std::unique_ptr<throng::app::Net> net;
+  if (options.net.enabled) {
+    auto started = throng::app::start_net(*world, options.net);
+    if (!started) {
+      spdlog::error("cannot start the network: {}", started.error().message);
+      return kExitNetError;
+    }
+    net = std::move(*started);
+    spdlog::info("listening on {}:{} (tcp+udp), {} snapshots/s, budget {} kbit/s per client{}{}",
+                 options.net.bind, net->server->port(), options.net.snapshot_rate,
+                 options.net.budget_kbps, options.net.encrypt ? ", encrypted" : "",
+                 options.net.operator_secret.empty() ? "" : ", operators admitted");
+  }
+
   spdlog::info("running: {} agents, dt {:.5f} s ({:.1f} Hz), {} threads, {}", world->size(), dt,
                1.0 / dt, world->thread_count(),
                options.as_fast_as_possible ? "as fast as possible" : "real time");
   const Clock::time_point start = Clock::now();
-  const RunTotals totals = run_loop(*world, options);
-  log_summary(*world, totals, seconds_between(start, Clock::now()));
+  const RunTotals totals = run_loop(*world, options, net.get());
+  const double wall_s = seconds_between(start, Clock::now());
+  log_summary(*world, totals, wall_s);
+  if (net) {
+    spdlog::info("net: {}", throng::app::net_status(net->server->counters(), {}, wall_s));
+  }
   return kExitOk;
 }
 

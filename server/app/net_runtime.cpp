@@ -1,0 +1,68 @@
+#include "net_runtime.hpp"
+
+#include <spdlog/fmt/fmt.h>
+
+namespace throng::app {
+
+void add_net_options(CLI::App& app, NetOptions& o) {
+  app.add_flag("!--no-net", o.enabled, "Run without the network (no TCP/UDP port)");
+  app.add_option("--port", o.port, "TCP and UDP port (0: any free port, logged at start)")
+      ->check(CLI::Range(0, 65535))
+      ->capture_default_str();
+  app.add_option("--bind", o.bind, "Address to listen on (0.0.0.0: every IPv4 interface)")
+      ->capture_default_str();
+  app.add_option("--snapshot-rate", o.snapshot_rate,
+                 "Snapshots per second to each client; must divide the tick rate")
+      ->check(CLI::Range(1, 1000))
+      ->capture_default_str();
+  app.add_option("--budget-kbps", o.budget_kbps, "Bandwidth budget per client, kbit/s")
+      ->check(CLI::Range(8, 10'000'000))
+      ->capture_default_str();
+  app.add_flag("--encrypt", o.encrypt, "Seal snapshots (ChaCha20-Poly1305) instead of plain");
+  app.add_option("--operator-secret", o.operator_secret,
+                 "Shared secret operators must present (empty: no operators)")
+      ->envname("THRONG_OPERATOR_SECRET");
+  app.add_option("--max-clients", o.max_clients, "Connected clients at most")
+      ->check(CLI::Range(1, 1'000'000))
+      ->capture_default_str();
+}
+
+sim::Result<std::unique_ptr<Net>> start_net(sim::World& world, const NetOptions& o) {
+  net::ServerConfig config;
+  config.bind_address = o.bind;
+  config.port = o.port;
+  config.max_clients = o.max_clients;
+  config.snapshot_rate = o.snapshot_rate;
+  config.budget_bps = o.budget_kbps * 1000;
+  config.encrypt = o.encrypt;
+  config.operator_secret = o.operator_secret;
+  const auto quant = net::quantization_for(world.scene());
+  auto server = net::Server::start(config, net::describe_scene(world.scene()), quant);
+  if (!server) return server.error();
+  auto out = std::make_unique<Net>();
+  out->server = std::move(*server);
+  out->bridge = std::make_unique<net::WorldBridge>(world);
+  out->ticks_per_snapshot = quant.tick_rate / o.snapshot_rate;
+  return out;
+}
+
+std::string net_status(const net::Counters& now, const net::Counters& before, double seconds) {
+  const double s = seconds > 0 ? seconds : 1.0;
+  const double kbps = static_cast<double>(now.bytes_out - before.bytes_out) * 8.0 / 1000.0 / s;
+  std::string text =
+      fmt::format("clients {} (streaming {}) | out {:.1f} kbit/s | encodes {}, cache hits {}",
+                  now.clients, now.streaming, kbps, now.encodes - before.encodes,
+                  now.encode_cache_hits - before.encode_cache_hits);
+  std::string drops;
+  for (size_t i = 0; i < now.drops.size(); ++i) {
+    if (now.drops[i] == 0) continue;
+    drops +=
+        fmt::format(" {} {}", protocol::drop_name(static_cast<protocol::Drop>(i)), now.drops[i]);
+  }
+  if (now.send_drops > 0) drops += fmt::format(" send {}", now.send_drops);
+  if (now.slow_disconnects > 0) drops += fmt::format(" slow_reader {}", now.slow_disconnects);
+  if (!drops.empty()) text += " | drops" + drops;
+  return text;
+}
+
+}  // namespace throng::app

@@ -1,0 +1,44 @@
+#pragma once
+// The server executable's network side: its command-line flags, starting the network layer
+// for a loaded world, and the network figures of the status line.
+
+#include <cstdint>
+#include <memory>
+#include <string>
+
+#include <CLI/CLI.hpp>
+
+#include "throng/net/server.hpp"
+#include "throng/net/world_bridge.hpp"
+#include "throng/sim/world.hpp"
+
+namespace throng::app {
+
+struct NetOptions {
+  bool enabled = true;  // --no-net turns it off
+  uint16_t port = 7777;
+  std::string bind = "127.0.0.1";
+  uint16_t snapshot_rate = 30;
+  uint32_t budget_kbps = 2000;
+  bool encrypt = false;
+  std::string operator_secret;  // also THRONG_OPERATOR_SECRET
+  uint32_t max_clients = 2000;
+};
+
+void add_net_options(CLI::App& app, NetOptions& options);
+
+// The running network layer and the bridge from the world to it.
+struct Net {
+  std::unique_ptr<net::Server> server;
+  std::unique_ptr<net::WorldBridge> bridge;
+  uint32_t ticks_per_snapshot = 1;
+};
+
+// Binds and starts; the error names the address and the reason.
+sim::Result<std::unique_ptr<Net>> start_net(sim::World& world, const NetOptions& options);
+
+// "clients 3 (streaming 3) | out 1234.5 kbit/s | encodes 30, cache hits 60 | drops bad_mac 2"
+// over the interval between two counter readings `seconds` apart.
+std::string net_status(const net::Counters& now, const net::Counters& before, double seconds);
+
+}  // namespace throng::app
