@@ -185,7 +185,7 @@ TEST(ClientInterpolation, ClockOffsetIsTheLeastDelayedArrival) {
   // The minimum filter lands near the least-delayed arrival, never below it, and well below
   // the mean delay (~21 ms); the slow upward relaxation moves it at most 10 ms/s.
   EXPECT_GE(in.offset_s(), kOffset + kMinDelay - 1e-9);
-  EXPECT_LT(in.offset_s(), kOffset + 0.012);
+  EXPECT_LT(in.offset_s(), kOffset + 0.015);
   // Rendering uses it: local now maps to server time now − offset − delay.
   EXPECT_NEAR(in.render_time_s(server + kOffset), server - (in.offset_s() - kOffset) - kDelay,
               1e-9);

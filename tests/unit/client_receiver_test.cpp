@@ -45,9 +45,11 @@ View world(uint32_t tick, size_t n, uint32_t seed = 1) {
     a.id = id;
     a.vx = static_cast<int16_t>(vel(rng));
     a.vy = static_cast<int16_t>(vel(rng));
-    // Position at `tick` on a straight path, so deltas between ticks are small.
-    a.x = static_cast<uint16_t>(pos(rng) + a.vx * static_cast<int>(tick) / 60 * 2);
-    a.y = static_cast<uint16_t>(pos(rng) + a.vy * static_cast<int>(tick) / 60 * 2);
+    // Position at `tick` on a straight path (so deltas between ticks are small), inside the
+    // scene: the wire clamps positions to the bounds.
+    const int t = static_cast<int>(tick);
+    a.x = static_cast<uint16_t>(std::clamp(pos(rng) + a.vx * t / 30, 0, 3999));
+    a.y = static_cast<uint16_t>(std::clamp(pos(rng) + a.vy * t / 30, 0, 2999));
     a.heading = static_cast<uint16_t>(i % throng::protocol::kHeadingSteps);
     a.team = static_cast<uint8_t>(i % 3);
     v.agents.push_back(a);
