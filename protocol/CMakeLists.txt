@@ -16,3 +16,10 @@ add_library(throng::protocol ALIAS throng_protocol)
 target_include_directories(throng_protocol PUBLIC include PRIVATE src)
 target_link_libraries(throng_protocol PRIVATE PkgConfig::SODIUM)
 throng_target_defaults(throng_protocol)
+
+# Fuzz builds (tests/fuzz/smoke.sh, build/fuzz): the library gets coverage instrumentation and
+# the sanitizers so libFuzzer can steer into it.
+if(THRONG_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  target_compile_options(throng_protocol PRIVATE -fsanitize=fuzzer-no-link,address,undefined
+                                                 -fno-omit-frame-pointer)
+endif()

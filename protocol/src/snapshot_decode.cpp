@@ -37,7 +37,9 @@ Expected<DecodedPart> decode_part(const Quantization& q, const View* baseline,
     if (!add && !has_base) break;  // end of part
     if (items >= kMaxItemsPerPart) return Drop::BadValue;
     if (add) {
-      const uint64_t last_id = has_base ? uint64_t{bi->id} - 1 : h.id_hi;
+      // kNoAgent is no wire id: an add never takes it.
+      const uint64_t last_id =
+          has_base ? uint64_t{bi->id} - 1 : std::min<uint64_t>(h.id_hi, kNoAgent - 1);
       if (next_id > last_id) return Drop::BadValue;  // no id left for it
       AgentState t;
       code_add(side, m, ctx, l, static_cast<uint32_t>(next_id), static_cast<uint32_t>(last_id), t);
