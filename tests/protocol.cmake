@@ -2,6 +2,7 @@
 throng_test(throng_protocol_unit_tests LABEL unit
   SOURCES unit/protocol_messages_test.cpp unit/protocol_crypto_test.cpp
           unit/protocol_sequence_test.cpp unit/protocol_snapshot_test.cpp
+          unit/protocol_vectors_test.cpp
   LIBS throng::protocol)
 
 if(THRONG_BUILD_BENCHMARKS)
