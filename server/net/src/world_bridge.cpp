@@ -194,6 +194,7 @@ void WorldBridge::join(const PlayerJoined& joined, Server& server) {
     if (const auto f = world_.spawn(fs)) p.followers.push_back(*f);
   }
   world_.set_group_target(*group, at);  // stand until the first input
+  p.hold = at;
   p.team = next_team_;
   next_team_ = next_team_ == 255 ? 1 : static_cast<uint8_t>(next_team_ + 1);
   group_teams_[*group] = p.team;
@@ -296,9 +297,17 @@ void WorldBridge::before_step() {
            static_cast<float>(p.input.move_y) / 32767.0f};
     const float len = sim::length(d);
     if (len > 1.0f) d = (1.0f / len) * d;
-    // A point target a few steps ahead: the group's leader walks to it, its team follows;
-    // without input the target is where the leader stands, so it stops.
-    const Vec2 target = len < kInputDeadZone ? *pos : *pos + kInputReach * d;
+    // A point target a few steps ahead: the group's leader walks to it, its team follows.
+    // Without input the target is where the leader stopped, and stays there: a leader that
+    // is pushed walks back rather than drifting away with the push.
+    Vec2 target;
+    if (len < kInputDeadZone) {
+      if (!p.hold) p.hold = *pos;
+      target = *p.hold;
+    } else {
+      p.hold.reset();
+      target = *pos + kInputReach * d;
+    }
     world_.set_group_target(p.group, clamp_into(bounds, target));
   }
 }

@@ -56,6 +56,7 @@ private:
     protocol::ClientInput input;
     std::vector<sim::AgentId> followers;
     uint8_t team = 0;
+    std::optional<sim::Vec2> hold;  // where it stopped (no input): its target until input
   };
 
   void join(const PlayerJoined& joined, Server& server);

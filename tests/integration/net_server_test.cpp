@@ -1,0 +1,379 @@
+// The server's world side and its snapshot economics: WorldBridge (stable wire ids, players'
+// leaders and teams, operator commands), the encoding cache (one encode per baseline, not per
+// client), interest management and the bandwidth budget. Servers on 127.0.0.1, port 0.
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+
+#include "interest.hpp"
+#include "net_server_raw_client.hpp"
+#include "support/scene_builder.hpp"
+#include "throng/net/world_bridge.hpp"
+#include "throng/sim/world.hpp"
+
+namespace throng::test {
+namespace {
+
+using protocol::Role;
+
+sim::SceneDesc walking_scene(uint32_t agents) {
+  sim::SceneDesc s = walled_scene("bridge test", {{0, 0}, {40, 30}});
+  s.goals.push_back({"west", Area::make_rect({1, 1}, {5, 29}), std::nullopt});
+  s.goals.push_back({"east", Area::make_rect({35, 1}, {39, 29}), std::nullopt});
+  s.plans.push_back(make_plan("shuttle", {0, 1}));
+  s.spawners.push_back(make_spawner("middle", Area::make_rect({10, 5}, {30, 25}), agents));
+  return s;
+}
+
+std::unique_ptr<net::Server> start_server(const sim::SceneDesc& scene,
+                                          net::ServerConfig config = {}) {
+  config.bind_address = "127.0.0.1";
+  config.port = 0;
+  auto s = net::Server::start(config, net::describe_scene(scene), net::quantization_for(scene));
+  EXPECT_TRUE(s.ok()) << s.error().message;
+  return s.ok() ? std::move(*s) : nullptr;
+}
+
+const protocol::AgentState* find(const protocol::View& v, uint32_t id) {
+  for (const auto& a : v.agents) {
+    if (a.id == id) return &a;
+  }
+  return nullptr;
+}
+
+// ---- WorldBridge -------------------------------------------------------------------------------
+
+TEST(WorldBridgeTest, DescribesTheScene) {
+  const auto scene = walking_scene(10);
+  const auto info = net::describe_scene(scene);
+  EXPECT_EQ(info.name, "bridge test");
+  EXPECT_EQ(info.max_x, 40.0f);
+  EXPECT_EQ(info.walls.size(), scene.walls.size());
+  ASSERT_EQ(info.zones.size(), 2u);
+  EXPECT_EQ(info.zones[1].name, "east");
+  const auto q = net::quantization_for(scene);
+  EXPECT_TRUE(q.valid());
+  EXPECT_EQ(q.tick_rate, 60);
+}
+
+TEST(WorldBridgeTest, WireIdsAreStableAndNeverReused) {
+  auto world = sim::World::create(walking_scene(300), {2});
+  ASSERT_TRUE(world.ok());
+  net::WorldBridge bridge(*world);
+  std::map<uint64_t, uint32_t> first_seen;  // AgentId → wire id
+  std::set<uint32_t> ever;
+  for (int round = 0; round < 6; ++round) {
+    const auto view = bridge.snapshot();
+    ASSERT_EQ(view->agents.size(), world->size());
+    EXPECT_TRUE(std::is_sorted(view->agents.begin(), view->agents.end(),
+                               [](const auto& a, const auto& b) { return a.id < b.id; }));
+    for (size_t i = 0; i < world->size(); ++i) {
+      const sim::AgentId id = world->id_at(i);
+      const uint32_t wire = bridge.wire_id(id);
+      const auto [it, fresh] = first_seen.try_emplace(id.packed(), wire);
+      EXPECT_EQ(it->second, wire) << "an agent's wire id changed";
+      if (fresh) {
+        EXPECT_TRUE(ever.insert(wire).second) << "wire id " << wire << " reused";
+      }
+    }
+    // Steps reorder the arrays (every 16 ticks); despawns and spawns reuse slots.
+    for (int k = 0; k < 20; ++k)
+      ASSERT_TRUE(world->despawn(world->id_at(k * 7 % world->size())).ok());
+    for (int k = 0; k < 20; ++k) {
+      sim::AgentSpawn s;
+      s.position = {12.0f + static_cast<float>(k), 15.0f};
+      s.plan = 0;
+      ASSERT_TRUE(world->spawn(s).ok());
+    }
+    world->step(40);
+  }
+  // 300 at the start, 20 new ones seen in each of the 5 later rounds.
+  EXPECT_EQ(ever.size(), 300u + 5u * 20u);
+}
+
+TEST(WorldBridgeTest, StoppedAgentsKeepTheirHeading) {
+  sim::SceneDesc scene = walled_scene("still", {{0, 0}, {20, 20}});
+  auto world = sim::World::create(scene, {1});
+  ASSERT_TRUE(world.ok());
+  sim::AgentSpawn s;
+  s.position = {5, 5};
+  s.velocity = {0, 1.0f};  // walking north, then standing (no plan)
+  const auto id = world->spawn(s);
+  ASSERT_TRUE(id.ok());
+  net::WorldBridge bridge(*world);
+  const uint32_t wire = bridge.wire_id(*id);
+  const auto walking = bridge.snapshot();
+  const uint16_t north = find(*walking, wire)->heading;
+  EXPECT_NEAR(north, protocol::kHeadingSteps / 4, 2);
+  world->step(300);  // it stops
+  const auto stopped = bridge.snapshot();
+  const auto* still = find(*stopped, wire);
+  ASSERT_TRUE(still);
+  ASSERT_EQ(still->vx, 0);
+  ASSERT_EQ(still->vy, 0);
+  EXPECT_EQ(still->heading, north);
+}
+
+TEST(WorldBridgeTest, PlayersGetALeaderAndATeamAndSteerOnlyTheirOwn) {
+  const auto scene = walking_scene(0);  // nobody else to push the leaders around
+  auto world = sim::World::create(scene, {2});
+  ASSERT_TRUE(world.ok());
+  auto server = start_server(scene);
+  ASSERT_TRUE(server);
+  net::WorldBridge bridge(*world);
+  const size_t before = world->size();
+
+  // A real player over TCP: its PlayerJoined comes from take_commands(), its LeaderAssigned
+  // goes back over the wire.
+  RawClient player(server->port(), net::quantization_for(scene));
+  ASSERT_TRUE(player.hello(Role::Player).welcome);
+  std::vector<net::Command> cmds;
+  const auto until = Clock::now() + 3s;
+  while (cmds.empty() && Clock::now() < until) {
+    cmds = server->take_commands();
+    std::this_thread::sleep_for(2ms);
+  }
+  ASSERT_EQ(cmds.size(), 1u);
+  ASSERT_TRUE(std::holds_alternative<net::PlayerJoined>(cmds[0]));
+  const uint32_t a = player.session();
+  const uint32_t b = a + 1;  // a second player, joined directly
+  cmds.push_back(net::PlayerJoined{b, "b"});
+  bridge.apply(std::move(cmds), *server);
+  EXPECT_EQ(world->size(), before + 2 * 4);  // leader + 3 followers each
+  EXPECT_EQ(bridge.player_count(), 2u);
+  const auto event = player.tcp.wait_for<protocol::Event>(3000ms);
+  ASSERT_TRUE(event);
+  EXPECT_EQ(event->kind, protocol::EventKind::LeaderAssigned);
+  ASSERT_TRUE(bridge.leader_wire_id(a));
+  EXPECT_EQ(event->agent_id, *bridge.leader_wire_id(a));
+
+  const uint32_t la = *bridge.leader_wire_id(a), lb = *bridge.leader_wire_id(b);
+  auto view = bridge.snapshot();
+  const auto* leader_a = find(*view, la);
+  const auto* leader_b = find(*view, lb);
+  ASSERT_TRUE(leader_a && leader_b);
+  EXPECT_EQ(leader_a->flags & (protocol::kFlagPlayer | protocol::kFlagLeader),
+            protocol::kFlagPlayer | protocol::kFlagLeader);
+  EXPECT_NE(leader_a->team, 0);
+  EXPECT_NE(leader_a->team, leader_b->team);
+  EXPECT_EQ(std::count_if(view->agents.begin(), view->agents.end(),
+                          [&](const auto& x) { return x.team == leader_a->team; }),
+            4);
+  EXPECT_EQ(std::count_if(view->agents.begin(), view->agents.end(),
+                          [](const auto& x) { return (x.flags & protocol::kFlagPlayer) != 0; }),
+            2);
+
+  // Player a pushes away from b for four seconds; b gives no input. (The simulator's group
+  // gaze force brakes a virtual leader whose team trails it, to about 0.25 m/s with three
+  // followers; alone it walks at 1.5 m/s. Hence the modest distance asked for here.)
+  const auto q = net::quantization_for(scene);
+  const float ax0 = q.x_of(*leader_a), ay0 = q.y_of(*leader_a);
+  const float bx0 = q.x_of(*leader_b), by0 = q.y_of(*leader_b);
+  float dx = ax0 - bx0, dy = ay0 - by0;
+  const float dl = std::max(1e-3f, std::hypot(dx, dy));
+  dx /= dl;
+  dy /= dl;
+  const auto in =
+      protocol::ClientInput{static_cast<int16_t>(dx * 32000), static_cast<int16_t>(dy * 32000), 0};
+  bridge.apply({net::PlayerInput{a, in}}, *server);
+  for (int t = 0; t < 240; ++t) {
+    bridge.before_step();
+    world->step();
+  }
+  view = bridge.snapshot();
+  leader_a = find(*view, la);
+  leader_b = find(*view, lb);
+  const float a_along = (q.x_of(*leader_a) - ax0) * dx + (q.y_of(*leader_a) - ay0) * dy;
+  const float b_moved = std::hypot(q.x_of(*leader_b) - bx0, q.y_of(*leader_b) - by0);
+  EXPECT_GT(a_along, 0.6f) << "the steered leader did not walk where it was told";
+  EXPECT_LT(b_moved, 0.3f) << "the other player's leader moved";
+
+  // Leaving despawns the whole team.
+  bridge.apply({net::PlayerLeft{b}}, *server);
+  EXPECT_EQ(world->size(), before + 4);
+  EXPECT_FALSE(find(*bridge.snapshot(), lb));
+  EXPECT_FALSE(bridge.leader_wire_id(b));
+}
+
+TEST(WorldBridgeTest, OperatorCommands) {
+  const auto scene = walking_scene(20);
+  auto world = sim::World::create(scene, {1});
+  ASSERT_TRUE(world.ok());
+  auto server = start_server(scene);
+  ASSERT_TRUE(server);
+  net::WorldBridge bridge(*world);
+  const auto op = [&](protocol::OperatorOp o, int32_t arg = 0, float x = 0, float y = 0) {
+    protocol::OperatorCommand c;
+    c.op = o;
+    c.arg = arg;
+    c.x = x;
+    c.y = y;
+    bridge.apply({net::OperatorRequest{1, c}}, *server);
+  };
+  op(protocol::OperatorOp::Pause);
+  EXPECT_TRUE(bridge.paused());
+  const uint32_t t0 = bridge.wire_tick();
+  bridge.before_step();  // paused: the world does not step, the wire tick still advances
+  EXPECT_EQ(bridge.wire_tick(), t0 + 1);
+  op(protocol::OperatorOp::Resume);
+  EXPECT_FALSE(bridge.paused());
+  const size_t n = world->size();
+  op(protocol::OperatorOp::SpawnAgents, 25, 20, 15);
+  EXPECT_EQ(world->size(), n + 25);
+  op(protocol::OperatorOp::SpawnAgents, 5, 500, 15);  // outside the scene: refused
+  EXPECT_EQ(world->size(), n + 25);
+  const uint32_t victim = bridge.snapshot()->agents.front().id;
+  op(protocol::OperatorOp::DespawnAgent, static_cast<int32_t>(victim));
+  EXPECT_EQ(world->size(), n + 24);
+  EXPECT_FALSE(find(*bridge.snapshot(), victim));
+  op(protocol::OperatorOp::SetMode, 3);
+  EXPECT_EQ(bridge.mode(), 3);
+}
+
+// ---- Encoding cache
+// ------------------------------------------------------------------------------
+
+// N spectators that acknowledged the same baseline cost one encode per snapshot tick. The
+// test drives the frames itself and waits for every ack before the next, so the figure is
+// exact rather than statistical.
+TEST(EncodeCacheTest, SpectatorsOnTheSameBaselineShareOneEncode) {
+  const auto q = test_quantization();
+  net::ServerConfig config;
+  config.bind_address = "127.0.0.1";
+  config.port = 0;
+  auto started = net::Server::start(config, test_scene(), q);
+  ASSERT_TRUE(started.ok());
+  auto& server = **started;
+  constexpr size_t kClients = 8;
+  std::vector<std::unique_ptr<RawClient>> clients;
+  for (size_t i = 0; i < kClients; ++i) {
+    clients.push_back(std::make_unique<RawClient>(server.port(), q));
+    ASSERT_TRUE(clients.back()->hello(Role::Spectator).welcome);
+    ASSERT_TRUE(clients.back()->handshake());
+  }
+  const auto all_streaming = Clock::now() + 3s;
+  while (server.counters().streaming < kClients && Clock::now() < all_streaming) {
+    std::this_thread::sleep_for(2ms);
+  }
+  ASSERT_EQ(server.counters().streaming, kClients);
+
+  uint64_t prev_in = server.counters().datagrams_in;
+  for (uint32_t frame = 0; frame < 12; ++frame) {
+    const uint32_t tick = 2 * (frame + 1);
+    const auto before = server.counters();
+    server.publish(net::Frame{tick, now_us(), moving_crowd(q, tick, 500)});
+    for (auto& c : clients) {
+      const uint64_t had = c->snapshots;
+      const auto until = Clock::now() + 3s;
+      while (c->snapshots == had && Clock::now() < until) c->pump(50ms);  // decodes, acks
+      ASSERT_EQ(c->snapshots, had + 1) << "frame " << frame;
+      ASSERT_EQ(c->latest->tick, tick);
+    }
+    // Wait until the server has taken every ack in before the next frame.
+    const auto acked = Clock::now() + 3s;
+    while (server.counters().datagrams_in < prev_in + kClients && Clock::now() < acked) {
+      std::this_thread::sleep_for(1ms);
+    }
+    const auto after = server.counters();
+    prev_in = after.datagrams_in;
+    EXPECT_EQ(after.encodes - before.encodes, 1u) << "frame " << frame;
+    EXPECT_EQ(after.encode_cache_hits - before.encode_cache_hits, kClients - 1)
+        << "frame " << frame;
+    EXPECT_EQ(after.full_snapshots - before.full_snapshots, frame == 0 ? kClients : 0u);
+  }
+  for (const auto& c : clients) EXPECT_EQ(c->decode_failures, 0u);
+}
+
+// ---- Interest and budget
+// -------------------------------------------------------------------------
+
+TEST(InterestTest, ViewportAndBudgetPickTheMostRelevant) {
+  const auto q = test_quantization();
+  const auto frame = moving_crowd(q, 10, 1000);  // agents over [8.5, 91.5] m²
+  // The client's leader is agent 999, far outside its viewport.
+  net::detail::Interest interest;
+  net::detail::InterestRequest r;
+  r.frame = frame.get();
+  r.viewport = protocol::Viewport{0, 0, 20, 20};
+  r.leader = 999;
+  r.max_fresh = 100000;
+  const auto first = interest.build(q, r);
+  // Nothing held yet (no baseline): only agents in view (and the leader) come.
+  for (const auto& a : first.view->agents) {
+    const bool inside = q.x_of(a) <= 22 && q.y_of(a) <= 22;
+    EXPECT_TRUE(inside || a.id == 999) << a.id;
+  }
+  EXPECT_TRUE(find(*first.view, 999));
+  EXPECT_EQ(first.held, 0u);
+  EXPECT_GT(first.fresh, 10u);
+  EXPECT_LT(first.fresh, 300u);
+
+  // With a baseline, agents outside are held; outside agents come fresh about every 20
+  // snapshots (priority 0.05), so over 40 snapshots each comes at least once.
+  std::set<uint32_t> outside_fresh;
+  protocol::ViewPtr base = first.view;
+  for (uint32_t k = 1; k <= 40; ++k) {
+    const auto f = moving_crowd(q, 10 + k, 1000);
+    r.frame = f.get();
+    r.baseline = base.get();
+    const auto next = interest.build(q, r);
+    for (const auto& a : next.view->agents) {
+      const auto* now = find(*f, a.id);
+      const auto* held = find(*base, a.id);
+      if (a == *now && !(held && *held == a)) {
+        if (!(q.x_of(a) <= 22 && q.y_of(a) <= 22)) outside_fresh.insert(a.id);
+      }
+    }
+    base = next.view;
+  }
+  EXPECT_GT(outside_fresh.size(), 700u);
+
+  // Budget for 10 agents: the leader first, then the inside ones; never more than 10.
+  net::detail::Interest tight;
+  r.frame = frame.get();
+  r.baseline = nullptr;
+  r.max_fresh = 10;
+  const auto few = tight.build(q, r);
+  EXPECT_EQ(few.fresh, 10u);
+  EXPECT_TRUE(find(*few.view, 999));
+}
+
+TEST(BudgetTest, ShortBudgetSendsPerClientViewsWithinTheBudget) {
+  const auto q = test_quantization();
+  net::ServerConfig config;
+  config.bind_address = "127.0.0.1";
+  config.port = 0;
+  config.budget_bps = 200'000;  // far below what 1,500 moving agents cost at 30 Hz in full
+  auto started = net::Server::start(config, test_scene(), q);
+  ASSERT_TRUE(started.ok());
+  auto& server = **started;
+  Publisher publisher(server, q, 1500);
+  RawClient c(server.port(), q);
+  ASSERT_TRUE(c.hello(Role::Spectator).welcome);
+  ASSERT_TRUE(c.handshake());
+  // Let the initial bucket (half a second of budget) drain, then measure two seconds.
+  const auto warm = Clock::now() + 1s;
+  while (Clock::now() < warm) c.pump(10ms);
+  const uint64_t bytes0 = c.udp.bytes_received;
+  const uint64_t snaps0 = c.snapshots;
+  const auto t0 = Clock::now();
+  while (Clock::now() < t0 + 2s) c.pump(10ms);
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  const double bps = static_cast<double>(c.udp.bytes_received - bytes0) * 8.0 / seconds;
+  // A token bucket's bound: the rate over the window plus what the bucket holds at most.
+  const double capacity_bits = 0.5 * config.budget_bps;
+  EXPECT_LE(bps, config.budget_bps + capacity_bits / seconds) << "over budget";
+  EXPECT_GT(bps, 0.3 * config.budget_bps) << "far under budget: the estimate is off";
+  EXPECT_GT(c.snapshots - snaps0, 20u);
+  EXPECT_GT(server.counters().per_client_views, 0u);
+  EXPECT_EQ(c.decode_failures, 0u);
+  // The client holds much of the crowd, though it could never afford all of it at once.
+  ASSERT_TRUE(c.latest);
+  EXPECT_GT(c.latest->agents.size(), 500u);
+}
+
+}  // namespace
+}  // namespace throng::test
