@@ -1,11 +1,16 @@
 // Runs the real throng-server executable: exit codes, the summary line, error messages for
-// bad scenes, and clean shutdown on signals. Every child runs in a temp dir of its own (so it
-// can never write into the repository) and under a deadline after which it is killed, so a
-// hung server fails the test instead of hanging it.
+// bad scenes, clean shutdown on signals, and the network port it listens on. Every child runs
+// in a temp dir of its own (so it can never write into the repository) and under a deadline
+// after which it is killed, so a hung server fails the test instead of hanging it. Tests run
+// in parallel, so every server listens on an ephemeral port (--port 0) unless a test says
+// otherwise.
 
+#include <arpa/inet.h>
 #include <fcntl.h>
+#include <netinet/in.h>
 #include <poll.h>
 #include <signal.h>
+#include <sys/socket.h>
 #include <sys/types.h>
 #include <sys/wait.h>
 #include <unistd.h>
@@ -51,6 +56,9 @@ public:
     // Build argv before fork: after fork only async-signal-safe calls are allowed.
     std::vector<std::string> all{THRONG_SERVER_EXE};
     all.insert(all.end(), args.begin(), args.end());
+    if (std::find(args.begin(), args.end(), "--port") == args.end()) {
+      all.insert(all.end(), {"--port", "0"});  // never the fixed default: tests run in parallel
+    }
     std::vector<char*> argv;
     for (auto& a : all) argv.push_back(a.data());
     argv.push_back(nullptr);
@@ -112,6 +120,7 @@ public:
   }
 
   void send_signal(int sig) const { kill(pid_, sig); }
+  [[nodiscard]] const std::string& output() const { return output_; }
 
   // Waits for the child to exit, killing it once `timeout` has passed.
   RunResult wait(std::chrono::milliseconds timeout) {
@@ -298,6 +307,96 @@ TEST_F(ServerCliTest, SecondsLimitEndsRealTimeRun) {
   const double wall_s = summary_wall_s(r.output);
   EXPECT_GE(wall_s, 1.0) << r.output;
   EXPECT_LT(wall_s, 1.5) << r.output;
+}
+
+}  // namespace
+
+namespace {
+
+// The port in "listening on 127.0.0.1:PORT (tcp+udp)", or -1.
+int logged_port(const std::string& output) {
+  const std::string key = "listening on 127.0.0.1:";
+  const size_t at = output.find(key);
+  if (at == std::string::npos) return -1;
+  const size_t end = output.find(" (tcp+udp)", at);
+  if (end == std::string::npos) return -1;
+  return std::atoi(output.substr(at + key.size(), end - at - key.size()).c_str());
+}
+
+sockaddr_in loopback(int port) {
+  sockaddr_in a{};
+  a.sin_family = AF_INET;
+  a.sin_port = htons(static_cast<uint16_t>(port));
+  a.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+  return a;
+}
+
+bool tcp_connects(int port) {
+  const int fd = socket(AF_INET, SOCK_STREAM, 0);
+  const sockaddr_in a = loopback(port);
+  const bool ok = connect(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) == 0;
+  close(fd);
+  return ok;
+}
+
+// True when some socket holds UDP `port` on 127.0.0.1 (binding it fails with EADDRINUSE).
+bool udp_port_taken(int port) {
+  const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+  const sockaddr_in a = loopback(port);
+  const bool taken =
+      bind(fd, reinterpret_cast<const sockaddr*>(&a), sizeof a) != 0 && errno == EADDRINUSE;
+  close(fd);
+  return taken;
+}
+
+TEST_F(ServerCliTest, ListensOnTheLoggedPortForTcpAndUdp) {
+  ServerProcess p{
+      {"--scene", scene("corridor.json"), "--seconds", "60", "--status-interval", "0.5"}, tmp_};
+  ASSERT_TRUE(p.wait_for_output("(tcp+udp)", Clock::now() + kRunTimeout)) << "never listened";
+  const int port = logged_port(p.output());
+  ASSERT_GT(port, 0) << p.output();
+  // While it runs: TCP accepts on that port, and UDP on the same number is taken.
+  EXPECT_TRUE(tcp_connects(port)) << "port " << port;
+  EXPECT_TRUE(udp_port_taken(port)) << "port " << port;
+  // The status line carries the network figures.
+  ASSERT_TRUE(p.wait_for_output("(streaming ", Clock::now() + kRunTimeout)) << p.output();
+  p.send_signal(SIGINT);
+  const RunResult r = p.wait(10s);
+  ASSERT_TRUE(exited_ok(r));
+  EXPECT_NE(r.output.find("net: clients"), std::string::npos) << r.output;
+  // Once it has exited the port is free again.
+  EXPECT_FALSE(tcp_connects(port));
+}
+
+TEST_F(ServerCliTest, BusyPortExitsWith4AndSaysWhy) {
+  // Hold a TCP port, then ask the server for it.
+  const int holder = socket(AF_INET, SOCK_STREAM, 0);
+  sockaddr_in a = loopback(0);
+  ASSERT_EQ(bind(holder, reinterpret_cast<const sockaddr*>(&a), sizeof a), 0);
+  ASSERT_EQ(listen(holder, 1), 0);
+  socklen_t len = sizeof a;
+  getsockname(holder, reinterpret_cast<sockaddr*>(&a), &len);
+  const int port = ntohs(a.sin_port);
+  const RunResult r =
+      run({"--port", std::to_string(port), "--ticks", "10", "--as-fast-as-possible"});
+  close(holder);
+  ASSERT_TRUE(exited_with(r, 4));
+  EXPECT_NE(r.output.find("cannot start the network"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find(std::to_string(port)), std::string::npos) << r.output;
+  EXPECT_EQ(summary_ticks(r.output), -1) << r.output;
+}
+
+TEST_F(ServerCliTest, BadBindAddressExitsWith4) {
+  const RunResult r = run({"--bind", "not-an-address", "--ticks", "10", "--as-fast-as-possible"});
+  ASSERT_TRUE(exited_with(r, 4));
+  EXPECT_NE(r.output.find("not-an-address"), std::string::npos) << r.output;
+}
+
+TEST_F(ServerCliTest, NoNetRunsWithoutListening) {
+  const RunResult r = run({"--no-net", "--ticks", "60", "--as-fast-as-possible"});
+  ASSERT_TRUE(exited_ok(r));
+  EXPECT_EQ(summary_ticks(r.output), 60) << r.output;
+  EXPECT_EQ(r.output.find("listening on"), std::string::npos) << r.output;
 }
 
 }  // namespace
