@@ -1,6 +1,7 @@
 #!/usr/bin/env bash
 # Builds and runs every test twice: a Release build with warnings as errors, then an
-# AddressSanitizer + UndefinedBehaviorSanitizer build. This is the README's test command
+# AddressSanitizer + UndefinedBehaviorSanitizer build, then a short libFuzzer run of the
+# protocol decoders. This is the README's test command
 # (after deploy/install-deps.sh) and what CI runs.
 set -euo pipefail
 cd "$(dirname "$0")/.."
@@ -13,4 +14,7 @@ for preset in ci asan; do
   echo "=== ${preset}: test"
   ctest --preset "${preset}" -j "${jobs}"
 done
+# libFuzzer smoke run of the protocol decoders (clang; skips itself when clang is missing).
+echo "=== fuzz: smoke run"
+./tests/fuzz/smoke.sh
 echo "=== all test configurations passed"
