@@ -274,6 +274,7 @@ public:
     if (!d) return false;
     return on_datagram(*d);
   }
+  bool udp_pending() { return poll_in(udp.fd(), 0ms) > 0; }
 
   bool on_datagram(std::span<const uint8_t> d) {
     auto pkt = protocol::read_snapshot_packet(d, key(), welcome->encrypted);
@@ -388,11 +389,18 @@ public:
 private:
   void loop() {
     while (!stop_) {
-      client_.pump(10ms);
-      client_.tcp.read_some(0ms);  // never a slow reader
-      client_.tcp.seen().clear();
+      pollfd fds[2] = {{client_.udp.fd(), POLLIN, 0}, {client_.tcp.fd(), POLLIN, 0}};
+      ::poll(fds, 2, 10);
+      while (client_.pump(0ms) || client_.udp_pending()) {
+      }
+      // Drain TCP completely every time: never a slow reader.
+      for (int i = 0; i < 64 && (fds[1].revents & POLLIN) != 0 && !client_.tcp.eof(); ++i) {
+        if (poll_in(client_.tcp.fd(), 0ms) <= 0) break;
+        client_.tcp.read_some(0ms);
+      }
       while (client_.tcp.next(0ms)) {
       }
+      client_.tcp.seen().clear();
       snapshots_ = client_.snapshots;
       failures_ = client_.decode_failures;
       // Keep the session alive when no snapshot needs acking.

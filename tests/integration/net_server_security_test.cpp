@@ -340,8 +340,9 @@ TEST_F(NetSecurityTest, SlowTcpReaderIsDisconnectedWhileOthersStream) {
   e.text = std::string(1000, 'x');
   const auto until = Clock::now() + 20s;
   while (server_->counters().slow_disconnects == 0 && Clock::now() < until) {
-    for (int i = 0; i < 50; ++i) server_->publish_event(e);
-    std::this_thread::sleep_for(2ms);
+    // About 4 MB/s: far more than the slow client takes, far less than the good one can.
+    for (int i = 0; i < 20; ++i) server_->publish_event(e);
+    std::this_thread::sleep_for(5ms);
   }
   EXPECT_EQ(server_->counters().slow_disconnects, 1u) << "the slow reader was never dropped";
   EXPECT_TRUE(good_->receives(5)) << "the others stalled with it";

@@ -68,8 +68,7 @@ struct Server::Impl final : detail::ConnectionOwner {
   void receive();
   void on_datagram(std::span<const uint8_t> data, const boost::asio::ip::udp::endpoint& from,
                    bool truncated);
-  void on_connect_request(detail::Session& s, std::span<const uint8_t> data,
-                          const protocol::PacketHeader& h,
+  void on_connect_request(std::span<const uint8_t> data, const protocol::PacketHeader& h,
                           const boost::asio::ip::udp::endpoint& from);
   void on_challenge_response(detail::Session& s, std::span<const uint8_t> data,
                              const boost::asio::ip::udp::endpoint& from);

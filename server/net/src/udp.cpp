@@ -1,7 +1,10 @@
 // Incoming UDP: a receive loop draining the socket with recvmmsg(2), and the checks every
-// datagram passes, in this order, each failure counted under its protocol::Drop reason:
-//   size ≤ 1200 → header → known session → MAC under that session's key → (for updates: the
-//   proven endpoint) → replay window → body.
+// datagram passes (SPEC.md §4.7), in this order, each failure counted under its
+// protocol::Drop reason:
+//   size ≤ 1200 → header → ConnectRequest: token (signature, expiry, address, session id)
+//   → MAC under the key the token derives → session known → replay window;
+//   others: session known (and far enough in the handshake) → MAC under its key → (updates:
+//   from the proven endpoint) → replay window → body → permissions.
 // Nothing is ever sent to an address before it has proven it receives there, except the
 // Challenge, which is smaller than the ConnectRequest that asked for it (no amplification),
 // and at most one per session per 100 ms.
@@ -96,21 +99,20 @@ void Server::Impl::on_datagram(std::span<const uint8_t> data, const udp::endpoin
       h->type != PacketType::ClientUpdate && h->type != PacketType::Disconnect) {
     return drop(Drop::BadType);  // server → client types
   }
+  if (h->type == PacketType::ConnectRequest) return on_connect_request(data, *h, from);
   const auto it = sessions.find(h->session_id);
   if (it == sessions.end()) return drop(Drop::UnknownSession);
   detail::Session& s = *it->second;
   if (!protocol::verify_mac(s.key, data)) return drop(Drop::BadMac);
-  const bool needs_stream =
-      h->type == PacketType::ClientUpdate || h->type == PacketType::Disconnect;
-  if (needs_stream) {
+  if (h->type == PacketType::ChallengeResponse) {
+    if (s.state == detail::UdpState::AwaitingConnect) return drop(Drop::UnknownSession);
+  } else {  // ClientUpdate, Disconnect: only from the proven address of a streaming session
     if (s.state != detail::UdpState::Streaming) return drop(Drop::UnknownSession);
     // Before the replay window, so a copy sent from elsewhere cannot use up its number.
     if (from != s.endpoint) return drop(Drop::WrongAddress);
   }
   if (!s.replay.accept(h->packet)) return drop(Drop::Replayed);
   switch (h->type) {
-    case PacketType::ConnectRequest:
-      return on_connect_request(s, data, *h, from);
     case PacketType::ChallengeResponse:
       return on_challenge_response(s, data, from);
     case PacketType::ClientUpdate:
@@ -121,7 +123,9 @@ void Server::Impl::on_datagram(std::span<const uint8_t> data, const udp::endpoin
   }
 }
 
-void Server::Impl::on_connect_request(detail::Session& s, std::span<const uint8_t> data,
+// SPEC.md §4.7: the token first (it carries everything needed to check the rest: the
+// address, the expiry, the key the MAC is under), then the MAC, then the session.
+void Server::Impl::on_connect_request(std::span<const uint8_t> data,
                                       const protocol::PacketHeader& h, const udp::endpoint& from) {
   const auto token = protocol::read_connect_request(data);
   if (!token) return drop(token.error());
@@ -129,6 +133,11 @@ void Server::Impl::on_connect_request(detail::Session& s, std::span<const uint8_
       tokens->verify(*token, detail::token_ip(from.address()), detail::unix_ms_now());
   if (!contents) return drop(contents.error());
   if (contents->session_id != h.session_id) return drop(Drop::BadToken);
+  if (!protocol::verify_mac(tokens->session_key(*token), data)) return drop(Drop::BadMac);
+  const auto it = sessions.find(h.session_id);
+  if (it == sessions.end()) return drop(Drop::UnknownSession);  // its TCP connection ended
+  detail::Session& s = *it->second;
+  if (!s.replay.accept(h.packet)) return drop(Drop::Replayed);
   const auto now = Clock::now();
   s.last_udp = now;
   if (s.state == detail::UdpState::Streaming && from == s.endpoint) return;  // proven already
@@ -180,6 +189,19 @@ void Server::Impl::on_client_update(detail::Session& s, std::span<const uint8_t>
       if (e.seq == u->ack) {
         s.rtt.sample(std::chrono::duration<double, std::milli>(now - e.sent).count());
       }
+    }
+    // Baselines only move forward (the newest acked one is used), so snapshots older than
+    // the newest acked can never serve again: forget them. With acks flowing this keeps the
+    // ring at a few entries, which matters for clients with views of their own.
+    size_t newest = s.ring.size();
+    for (size_t i = s.ring.size(); i-- > 0;) {
+      if (s.ring[i].acked) {
+        newest = i;
+        break;
+      }
+    }
+    if (newest < s.ring.size()) {
+      s.ring.erase(s.ring.begin(), s.ring.begin() + static_cast<std::ptrdiff_t>(newest));
     }
   }
   if (u->input) {

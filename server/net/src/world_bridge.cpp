@@ -22,7 +22,6 @@ constexpr float kInputDeadZone = 0.05f;  // |input| below this is no input: stop
 constexpr float kFollowerRing = 1.0f;    // m: followers start around their leader
 constexpr float kBoundsInset = 0.05f;    // m: targets and spawns stay inside the bounds
 constexpr int32_t kMaxSpawnPerCommand = 1000;
-constexpr uint32_t kPurgeEverySnapshots = 64;
 
 // splitmix64 (Steele, Lea, Flood 2014): a well-mixed, reproducible number from a seed.
 uint64_t mix(uint64_t x) {
@@ -68,21 +67,28 @@ Overloaded(F...) -> Overloaded<F...>;
 WorldBridge::WorldBridge(sim::World& world, const BridgeConfig& config)
     : world_(world), config_(config), quant_(quantization_for(world.scene())) {}
 
-uint32_t WorldBridge::assign_wire_id(sim::AgentId id, bool& is_new) {
-  const auto [it, inserted] = wire_ids_.try_emplace(id.packed(), next_wire_id_);
-  is_new = inserted;
-  if (inserted) {
-    agents_.emplace(next_wire_id_, id);
-    // Never reused: the counter only grows (kNoAgent is not an id). 2^32 spawns would take
-    // years at thousands per second.
-    if (++next_wire_id_ == protocol::kNoAgent) next_wire_id_ = 1;
-  }
-  return it->second;
+uint32_t WorldBridge::next_id() {
+  // Never reused: the counter only grows (0 and kNoAgent are not ids). 2^32 spawns would
+  // take years at thousands per second.
+  const uint32_t id = next_wire_id_;
+  next_wire_id_ = next_wire_id_ + 1 >= protocol::kNoAgent ? 1 : next_wire_id_ + 1;
+  return id;
+}
+
+WorldBridge::SlotWire* WorldBridge::slot_wire(sim::AgentId id) {
+  if (id.slot >= slots_.size()) slots_.resize(id.slot + 1);
+  SlotWire& e = slots_[id.slot];
+  if (e.wire != 0 && e.generation == id.generation) return &e;
+  if (e.wire != 0 && id.generation < e.generation) return nullptr;
+  if (e.wire != 0) agents_.erase(e.wire);  // the slot's previous agent is gone
+  e = {id.generation, next_id(), 0};
+  agents_.emplace(e.wire, id);
+  return &e;
 }
 
 uint32_t WorldBridge::wire_id(sim::AgentId id) {
-  bool is_new = false;
-  return assign_wire_id(id, is_new);
+  SlotWire* e = slot_wire(id);
+  return e ? e->wire : next_id();
 }
 
 uint32_t WorldBridge::wire_tick() const {
@@ -107,10 +113,7 @@ protocol::ViewPtr WorldBridge::snapshot() {
   const float no_heading = std::numeric_limits<float>::quiet_NaN();
   for (size_t i = 0; i < n; ++i) {
     const sim::AgentId id = world_.id_at(i);
-    bool is_new = false;
-    const uint32_t wire = assign_wire_id(id, is_new);
-    if (id.slot >= headings_.size()) headings_.resize(id.slot + 1, 0);
-    if (is_new) headings_[id.slot] = 0;  // a new agent in a reused slot
+    SlotWire& slot = *slot_wire(id);  // live: never null
     const sim::GroupId g = groups[i];
     uint8_t team = 0, flags = 0;
     if (!group_teams_.empty()) {
@@ -124,29 +127,15 @@ protocol::ViewPtr WorldBridge::snapshot() {
     }
     // Heading follows the velocity; a stopped agent keeps the last one it had.
     const protocol::AgentState a =
-        quant_.quantize(wire, px[i], py[i], vx[i], vy[i], no_heading,
-                        static_cast<protocol::WireKind>(kinds[i]), team, flags, headings_[id.slot]);
-    headings_[id.slot] = a.heading;
+        quant_.quantize(slot.wire, px[i], py[i], vx[i], vy[i], no_heading,
+                        static_cast<protocol::WireKind>(kinds[i]), team, flags, slot.heading);
+    slot.heading = a.heading;
     view->agents.push_back(a);
   }
   std::sort(
       view->agents.begin(), view->agents.end(),
       [](const protocol::AgentState& a, const protocol::AgentState& b) { return a.id < b.id; });
-  if (++snapshots_ % kPurgeEverySnapshots == 0) forget_dead_ids();
   return view;
-}
-
-// Ids of agents that left the world are never needed again (they are never reused).
-void WorldBridge::forget_dead_ids() {
-  for (auto it = wire_ids_.begin(); it != wire_ids_.end();) {
-    const sim::AgentId id{static_cast<uint32_t>(it->first), static_cast<uint32_t>(it->first >> 32)};
-    if (world_.alive(id)) {
-      ++it;
-      continue;
-    }
-    agents_.erase(it->second);
-    it = wire_ids_.erase(it);
-  }
 }
 
 void WorldBridge::apply(std::vector<Command> commands, Server& server) {

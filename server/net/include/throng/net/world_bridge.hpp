@@ -39,7 +39,9 @@ public:
   void before_step();
 
   [[nodiscard]] bool paused() const { return paused_; }
-  [[nodiscard]] uint32_t wire_id(sim::AgentId id);  // assigns on first use
+  // Assigns on first use; stable for as long as the agent lives, never handed out again.
+  // (Asked for an agent already gone, it returns a fresh id that is not remembered.)
+  [[nodiscard]] uint32_t wire_id(sim::AgentId id);
 
   // The wire tick of the next snapshot: world ticks plus ticks spent paused, so snapshot
   // ticks keep advancing while the world stands still.
@@ -62,8 +64,16 @@ private:
   void join(const PlayerJoined& joined, Server& server);
   void leave(uint32_t session);
   protocol::OperatorResult operate(const protocol::OperatorCommand& command, Server& server);
-  uint32_t assign_wire_id(sim::AgentId id, bool& is_new);
-  void forget_dead_ids();
+
+  struct SlotWire {
+    uint32_t generation = 0;
+    uint32_t wire = 0;     // 0: none yet
+    uint16_t heading = 0;  // last heading sent, for when it stands still
+  };
+  // The slot's record for the agent, made on first sight; null for an agent already gone
+  // (an older generation than the slot's).
+  SlotWire* slot_wire(sim::AgentId id);
+  uint32_t next_id();
 
   sim::World& world_;
   BridgeConfig config_;
@@ -73,13 +83,12 @@ private:
   int32_t mode_ = 0;
   uint32_t next_wire_id_ = 1;
   uint8_t next_team_ = 1;
-  uint32_t snapshots_ = 0;
-  std::unordered_map<uint64_t, uint32_t> wire_ids_;        // AgentId::packed() → wire id
-  std::unordered_map<uint32_t, sim::AgentId> agents_;      // wire id → AgentId
+  // By slot, not a hash map: snapshot() looks up every agent every time.
+  std::vector<SlotWire> slots_;
+  std::unordered_map<uint32_t, sim::AgentId> agents_;      // wire id → AgentId (operators)
   std::unordered_map<uint32_t, Player> players_;           // by session
   std::unordered_map<sim::GroupId, uint8_t> group_teams_;  // players' groups → team id
   std::unordered_set<uint64_t> player_leaders_;            // AgentId::packed()
-  std::vector<uint16_t> headings_;  // last heading per slot, for stopped agents
 };
 
 }  // namespace throng::net
