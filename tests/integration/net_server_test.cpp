@@ -5,8 +5,12 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <map>
+#include <mutex>
 #include <set>
+#include <thread>
 
 #include "interest.hpp"
 #include "net_server_raw_client.hpp"
@@ -373,6 +377,68 @@ TEST(BudgetTest, ShortBudgetSendsPerClientViewsWithinTheBudget) {
   // The client holds much of the crowd, though it could never afford all of it at once.
   ASSERT_TRUE(c.latest);
   EXPECT_GT(c.latest->agents.size(), 500u);
+}
+
+}  // namespace
+}  // namespace throng::test
+
+namespace throng::test {
+namespace {
+
+// The real pipeline of throng-server (World → WorldBridge → Server) to a decoding client:
+// every snapshot it completes is exactly the view published at that tick.
+TEST(PipelineTest, ClientDecodesTheWorldExactly) {
+  const auto scene = walking_scene(300);
+  auto world = sim::World::create(scene, {1});
+  ASSERT_TRUE(world.ok());
+  auto server = start_server(scene);
+  ASSERT_TRUE(server);
+  net::WorldBridge bridge(*world);
+  // Connected before the simulation thread starts: no ASSERT may return past a joinable thread.
+  RawClient c(server->port(), net::quantization_for(scene));
+  ASSERT_TRUE(c.hello(Role::Spectator).welcome);
+  ASSERT_TRUE(c.handshake());
+  std::mutex mutex;
+  std::map<uint32_t, protocol::ViewPtr> published;
+  std::atomic<bool> stop{false};
+  std::thread sim([&] {
+    auto next = Clock::now();
+    while (!stop) {
+      bridge.apply(server->take_commands(), *server);
+      bridge.before_step();
+      world->step();
+      if (bridge.wire_tick() % 2 == 0) {
+        auto v = bridge.snapshot();
+        {
+          const std::lock_guard lock(mutex);
+          published[v->tick] = v;
+        }
+        server->publish(net::Frame{v->tick, now_us(), v});
+      }
+      next += std::chrono::microseconds(16667);
+      std::this_thread::sleep_until(next);
+    }
+  });
+  int matched = 0, wrong = 0;
+  uint32_t first_wrong = 0;
+  const auto until = Clock::now() + 10s;
+  while (matched < 60 && Clock::now() < until) {
+    if (!c.pump(100ms)) continue;
+    protocol::ViewPtr p;
+    {
+      const std::lock_guard lock(mutex);
+      p = published[c.latest->tick];
+    }
+    if (!p || !(p->agents == c.latest->agents)) {
+      if (wrong++ == 0) first_wrong = c.latest->tick;
+    }
+    ++matched;
+  }
+  stop = true;
+  sim.join();
+  EXPECT_EQ(wrong, 0) << "first at tick " << first_wrong;
+  EXPECT_EQ(matched, 60);
+  EXPECT_EQ(c.decode_failures, 0u);
 }
 
 }  // namespace
