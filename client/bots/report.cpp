@@ -2,7 +2,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <map>
 #include <sstream>
+#include <string>
 
 #include <fmt/format.h>
 
@@ -70,7 +72,10 @@ nlohmann::json make_report(const std::vector<ClientResult>& clients, std::vector
   uint64_t v_bytes = 0, v_agents = 0, v_snapshots = 0, full = 0, snapshots = 0, bytes = 0;
   uint64_t verified_connected = 0;
   std::array<uint64_t, protocol::kDropCount> drops{};
+  std::map<std::string, uint64_t> reasons;  // why clients were not streaming at the end
   for (const auto& c : clients) {
+    if (c.state != client::ConnectionState::Streaming)
+      ++reasons[c.reason.empty() ? std::string("(none)") : c.reason];
     const auto& s = c.stats;
     players += c.player ? 1 : 0;
     leaders += c.player && c.has_leader ? 1 : 0;
@@ -145,6 +150,7 @@ nlohmann::json make_report(const std::vector<ClientResult>& clients, std::vector
     if (drops[i] != 0)
       d[std::string(protocol::drop_name(static_cast<protocol::Drop>(i)))] = drops[i];
   r["client_drops"] = d;
+  r["not_streaming_reasons"] = reasons;
   add_server(r, server);
   return r;
 }

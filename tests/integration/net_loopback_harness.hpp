@@ -49,6 +49,7 @@ public:
     uint16_t port = 0;  // 0: any free port
     uint16_t snapshot_rate = 30;
     bool encrypt = false;
+    uint32_t budget_bps = 2'000'000;  // per client
   };
 
   // Null (and `error` set) if the world or the server cannot start.
@@ -63,6 +64,7 @@ public:
     cfg.port = o.port;
     cfg.snapshot_rate = o.snapshot_rate;
     cfg.encrypt = o.encrypt;
+    cfg.budget_bps = o.budget_bps;
     auto server = net::Server::start(cfg, net::describe_scene(s->world_.scene()), s->quant_);
     if (!server) {
       error = server.error().message;

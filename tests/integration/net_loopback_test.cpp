@@ -69,11 +69,11 @@ TEST(NetLoopback, FiftyClientsConvergeToTheServersWorld) {
     clients.back()->start();
   }
 
-  // A few seconds of streaming: each client completes at least 40 snapshots (30 Hz).
+  // A few seconds of streaming: each client completes at least 90 snapshots (30 Hz).
   const bool streamed = wait_until(
       [&] {
         for (const auto& c : clients)
-          if (c->stats().snapshots < 40) return false;
+          if (c->stats().snapshots < 90) return false;
         return true;
       },
       15s);
@@ -193,6 +193,29 @@ TEST(NetLoopback, EncryptedStreamDecodesToo) {
   ASSERT_TRUE(view);
   expect_converged(*server, *view, "sealed client");
   EXPECT_EQ(s.stats().drops[static_cast<size_t>(throng::protocol::Drop::BadMac)], 0u);
+}
+
+TEST(NetLoopback, ABudgetLimitedClientStillDecodesExactly) {
+  // A budget far below the full world's bits: the server sends this client a view of its own
+  // (the most relevant agents fresh, the others held at their baseline state).
+  std::string error;
+  SimServer::Options o;
+  o.budget_bps = 60'000;
+  auto server = SimServer::start(o, error);
+  ASSERT_TRUE(server) << error;
+  IoThread io;
+  Session s(io.io(), config_for(server->port()));
+  s.start();
+  ASSERT_TRUE(wait_until([&] { return s.stats().snapshots >= 30; }, 15s)) << s.reason();
+  const auto stats = s.stats();
+  EXPECT_EQ(stats.decode_errors, 0u);
+  EXPECT_EQ(stats.verify_failures, 0u);
+  const auto view = s.latest_view();
+  ASSERT_TRUE(view);
+  const auto published = server->view_at(view->tick);
+  ASSERT_TRUE(published);
+  // Its own view: never more agents than the world, each one the world's or held.
+  EXPECT_LE(view->agents.size(), published->agents.size());
 }
 
 }  // namespace
