@@ -345,38 +345,84 @@ TEST(InterestTest, ViewportAndBudgetPickTheMostRelevant) {
   EXPECT_TRUE(find(*few.view, 999));
 }
 
-TEST(BudgetTest, ShortBudgetSendsPerClientViewsWithinTheBudget) {
+struct BudgetRun {
+  double bps = 0;  // received, after the first second
+  double snapshots_per_s = 0;
+  uint64_t per_client_views = 0, encodes = 0, budget_skips = 0, decode_failures = 0;
+  size_t held_agents = 0;  // in the client's newest view
+};
+
+// One spectator of a 1,500-agent crowd on a budget, measured for two seconds after one of
+// warm-up (the initial bucket, half a second of budget, drains meanwhile).
+BudgetRun run_on_budget(uint32_t budget_bps) {
   const auto q = test_quantization();
   net::ServerConfig config;
   config.bind_address = "127.0.0.1";
   config.port = 0;
-  config.budget_bps = 200'000;  // far below what 1,500 moving agents cost at 30 Hz in full
+  config.budget_bps = budget_bps;
   auto started = net::Server::start(config, test_scene(), q);
-  ASSERT_TRUE(started.ok());
+  EXPECT_TRUE(started.ok());
+  if (!started.ok()) return {};
   auto& server = **started;
   Publisher publisher(server, q, 1500);
   RawClient c(server.port(), q);
-  ASSERT_TRUE(c.hello(Role::Spectator).welcome);
-  ASSERT_TRUE(c.handshake());
-  // Let the initial bucket (half a second of budget) drain, then measure two seconds.
+  EXPECT_TRUE(c.hello(Role::Spectator).welcome);
+  EXPECT_TRUE(c.handshake());
   const auto warm = Clock::now() + 1s;
   while (Clock::now() < warm) c.pump(10ms);
-  const uint64_t bytes0 = c.udp.bytes_received;
-  const uint64_t snaps0 = c.snapshots;
+  const uint64_t bytes0 = c.udp.bytes_received, snaps0 = c.snapshots;
   const auto t0 = Clock::now();
   while (Clock::now() < t0 + 2s) c.pump(10ms);
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
-  const double bps = static_cast<double>(c.udp.bytes_received - bytes0) * 8.0 / seconds;
-  // A token bucket's bound: the rate over the window plus what the bucket holds at most.
-  const double capacity_bits = 0.5 * config.budget_bps;
-  EXPECT_LE(bps, config.budget_bps + capacity_bits / seconds) << "over budget";
-  EXPECT_GT(bps, 0.3 * config.budget_bps) << "far under budget: the estimate is off";
-  EXPECT_GT(c.snapshots - snaps0, 20u);
-  EXPECT_GT(server.counters().per_client_views, 0u);
-  EXPECT_EQ(c.decode_failures, 0u);
+  BudgetRun r;
+  r.bps = static_cast<double>(c.udp.bytes_received - bytes0) * 8.0 / seconds;
+  r.snapshots_per_s = static_cast<double>(c.snapshots - snaps0) / seconds;
+  const auto counters = server.counters();
+  r.per_client_views = counters.per_client_views;
+  r.encodes = counters.encodes;
+  r.budget_skips = counters.budget_skips;
+  r.decode_failures = c.decode_failures;
+  r.held_agents = c.latest ? c.latest->agents.size() : 0;
+  return r;
+}
+
+// What one shared delta snapshot of that crowd costs on the wire, in bits (the budgets below
+// are set relative to it, so the tests do not depend on the codec's exact efficiency).
+double delta_bits_per_snapshot() {
+  const auto q = test_quantization();
+  const auto a = moving_crowd(q, 100, 1500), b = moving_crowd(q, 102, 1500);
+  const auto e = protocol::encode_snapshot(q, a.get(), *b, 0);
+  return static_cast<double>(e.bytes() + e.parts.size() * protocol::kSnapshotHeaderBytes) * 8.0;
+}
+
+// A token bucket's bound: the rate over the window plus what the bucket holds at most.
+double budget_bound(uint32_t budget_bps) {
+  return budget_bps + 0.5 * budget_bps / 2.0;
+}
+
+TEST(BudgetTest, ALittleOverBudgetSkipsSnapshotsButKeepsTheSharedView) {
+  // The shared delta costs about 1.33 snapshots' worth of budget: affordable at 3/4 rate.
+  const auto budget = static_cast<uint32_t>(delta_bits_per_snapshot() * 30 * 0.75);
+  const BudgetRun r = run_on_budget(budget);
+  EXPECT_LE(r.bps, budget_bound(budget)) << "over budget";
+  EXPECT_EQ(r.per_client_views, 0u) << "built views of its own instead of waiting";
+  EXPECT_GT(r.budget_skips, 0u);
+  EXPECT_LT(r.snapshots_per_s, 28.0);
+  EXPECT_GT(r.snapshots_per_s, 15.0);
+  EXPECT_EQ(r.decode_failures, 0u);
+}
+
+TEST(BudgetTest, ShortBudgetSendsPerClientViewsWithinTheBudget) {
+  // A third of what the shared delta needs: per-client views, most relevant agents first.
+  const auto budget = static_cast<uint32_t>(delta_bits_per_snapshot() * 30 / 3.0);
+  const BudgetRun r = run_on_budget(budget);
+  EXPECT_LE(r.bps, budget_bound(budget)) << "over budget";
+  EXPECT_GT(r.bps, 0.3 * budget) << "far under budget: the estimate is off";
+  EXPECT_GT(r.per_client_views, 0u);
+  EXPECT_GT(r.snapshots_per_s, 10.0);
+  EXPECT_EQ(r.decode_failures, 0u);
   // The client holds much of the crowd, though it could never afford all of it at once.
-  ASSERT_TRUE(c.latest);
-  EXPECT_GT(c.latest->agents.size(), 500u);
+  EXPECT_GT(r.held_agents, 500u);
 }
 
 }  // namespace

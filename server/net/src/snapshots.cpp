@@ -3,6 +3,11 @@
 // the target (the shared view of the whole world, or a view of its own when it sent a
 // viewport or its budget is short, see interest.hpp), encode through the frame's cache, and
 // queue each part as the client's header + the shared part bytes for one sendmmsg batch.
+//
+// "Short" means the shared view would not fit even at half the snapshot rate. A client a
+// little over its budget skips snapshots instead (its bucket refills) and keeps getting the
+// shared bytes: a view of its own is an encoding of its own, and a crowd slightly too big for
+// everyone's budget would otherwise cost one encode per client.
 
 #include <algorithm>
 #include <cmath>
@@ -24,6 +29,10 @@ constexpr double kEstimateGain = 0.25;  // EWMA weight of the newest sample
 // A client's own view is filled to this fraction of the bits it may spend, since the
 // estimate is an average and held agents cost a little too.
 constexpr double kFillFraction = 0.9;
+// A client without a viewport keeps the shared view while it can afford it at this fraction
+// of the snapshot rate or more (15 Hz at 30 Hz: still two snapshots per 100 ms interpolation
+// delay); beyond that its budget is short and it gets a view of its own.
+constexpr double kMinSharedRate = 0.5;
 
 double ewma(double old, double sample) {
   return old <= 0 ? sample : old + kEstimateGain * (sample - old);
@@ -73,17 +82,29 @@ void Server::Impl::send_snapshot(detail::Session& s, const Frame& frame,
   detail::EncodedPtr enc;
   protocol::ViewPtr target;
   bool shared = false;
+  const double per_snapshot = static_cast<double>(config.budget_bps) / config.snapshot_rate;
+  // The budget is short when even the shared view, at a reduced rate, costs too much.
+  const double shared_limit = per_snapshot / kMinSharedRate;
   if (!s.viewport) {
+    double cost = 0;
     if (!base || base->shared) {
       // Likely in the cache already (other clients acked the same baseline): ask it.
       enc = cache.get(base_view, *frame.view, frame.tick_time_us);
-      shared = static_cast<double>(wire_bytes(*enc, config.encrypt) * 8) <= budget;
+      cost = static_cast<double>(wire_bytes(*enc, config.encrypt) * 8);
     } else {
       // The baseline is this client's own view: the encoding would be ours alone, so only
       // make it if the estimate says it fits.
       const double per_agent = s.bits_per_agent > 0 ? s.bits_per_agent : kGuessBitsPerAgent;
-      shared = static_cast<double>(frame.view->agents.size()) * per_agent <= budget;
-      if (shared) enc = cache.get(base_view, *frame.view, frame.tick_time_us);
+      cost = static_cast<double>(frame.view->agents.size()) * per_agent;
+    }
+    if (cost <= budget) {
+      shared = true;
+      if (!enc) enc = cache.get(base_view, *frame.view, frame.tick_time_us);
+    } else if (cost <= shared_limit) {
+      // A little over: wait for the bucket rather than build a view of its own. Fewer
+      // snapshots, but the shared bytes, so the encoding cost stays per baseline.
+      detail::AtomicCounters::add(counters.budget_skips);
+      return;
     }
   }
   if (shared) {
@@ -93,7 +114,6 @@ void Server::Impl::send_snapshot(detail::Session& s, const Frame& frame,
                                                     static_cast<double>(enc->agents));
     }
   } else {
-    const double per_snapshot = static_cast<double>(config.budget_bps) / config.snapshot_rate;
     const double allowed = std::min(budget, per_snapshot) * kFillFraction;
     const double per_fresh = s.bits_per_fresh > 0 ? s.bits_per_fresh : kGuessBitsPerFresh;
     detail::InterestRequest req;
