@@ -165,12 +165,16 @@ void Session::Impl::stop_io() {
   set_state(ConnectionState::Stopped);
 }
 
+// Streaming: 3 s without a snapshot. Before that: the handshake timeout from the start.
+Session::Impl::Clock::time_point Session::Impl::give_up_at(const Connection& c) {
+  return c.phase == detail::UdpPhase::Streaming ? c.last_snapshot + detail::kSilenceTimeout
+                                                : c.started + detail::kHandshakeTimeout;
+}
+
 void Session::Impl::arm_timer(const std::shared_ptr<Connection>& c) {
   if (c->closed) return;
-  // Wake for the earliest of: the silence timeout, a handshake resend, a keepalive.
-  const Clock::time_point progress =
-      c->phase == detail::UdpPhase::Streaming ? c->last_snapshot : c->started;
-  Clock::time_point next = progress + detail::kSilenceTimeout;
+  // Wake for the earliest of: giving up, a handshake resend, a keepalive.
+  Clock::time_point next = give_up_at(*c);
   if (c->phase == detail::UdpPhase::Requesting || c->phase == detail::UdpPhase::Responding)
     next = std::min(next, c->last_handshake + detail::kHandshakeResend);
   if (c->phase == detail::UdpPhase::Streaming)
@@ -184,11 +188,9 @@ void Session::Impl::arm_timer(const std::shared_ptr<Connection>& c) {
 
 void Session::Impl::on_timer(const std::shared_ptr<Connection>& c) {
   const auto now = Clock::now();
-  const Clock::time_point progress =
-      c->phase == detail::UdpPhase::Streaming ? c->last_snapshot : c->started;
-  if (now - progress >= detail::kSilenceTimeout) {
+  if (now >= give_up_at(*c)) {
     lost(c, c->phase == detail::UdpPhase::Streaming ? "no snapshot for 3 s"
-                                                    : "no stream within 3 s of connecting");
+                                                    : "no stream within 10 s of connecting");
     return;
   }
   switch (c->phase) {

@@ -39,8 +39,13 @@ using Clock = std::chrono::steady_clock;
 inline constexpr auto kHandshakeResend = std::chrono::milliseconds(250);
 inline constexpr auto kKeepalive = std::chrono::milliseconds(100);
 inline constexpr auto kSilenceTimeout = std::chrono::seconds(3);  // no snapshot: reconnect
-inline constexpr size_t kMaxAgeSamples = size_t{1} << 20;         // per Session, until taken
-inline constexpr int kMaxDatagramsPerWake = 64;                   // fairness between sessions
+// Connecting to the first snapshot. As long as the server's own handshake timeout (10 s by
+// default): a busy server may take seconds to get to a new client, and giving up sooner only
+// adds the load of another attempt (a new Welcome, a new full snapshot) to the load that
+// made it slow.
+inline constexpr auto kHandshakeTimeout = std::chrono::seconds(10);
+inline constexpr size_t kMaxAgeSamples = size_t{1} << 20;  // per Session, until taken
+inline constexpr int kMaxDatagramsPerWake = 64;            // fairness between sessions
 
 enum class UdpPhase : uint8_t { None, Requesting, Responding, Streaming };
 
@@ -130,6 +135,7 @@ struct Session::Impl : std::enable_shared_from_this<Session::Impl> {
   void schedule_reconnect(std::string why);
   void arm_timer(const std::shared_ptr<Connection>& c);
   void on_timer(const std::shared_ptr<Connection>& c);
+  static Clock::time_point give_up_at(const Connection& c);
   [[nodiscard]] bool current(const std::shared_ptr<Connection>& c) const {
     return c && !c->closed && c == conn;
   }
