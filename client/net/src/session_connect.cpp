@@ -75,6 +75,7 @@ void Session::Impl::connect() {
 }
 
 void Session::Impl::on_connected(const std::shared_ptr<Connection>& c) {
+  c->tcp_connected = true;
   boost::system::error_code ec;
   c->tcp.set_option(tcp::no_delay(true), ec);  // small control frames: no Nagle delay
   protocol::Hello hello;
@@ -165,6 +166,22 @@ void Session::Impl::stop_io() {
   set_state(ConnectionState::Stopped);
 }
 
+// Says where a connection that gave up was stuck (load tests report these).
+std::string Session::Impl::silence_reason(const Connection& c) {
+  switch (c.phase) {
+    case detail::UdpPhase::Streaming:
+      return "no snapshot for 3 s";
+    case detail::UdpPhase::Requesting:
+      return "no Challenge within 10 s of connecting";
+    case detail::UdpPhase::Responding:
+      return "no snapshot after the handshake within 10 s of connecting";
+    case detail::UdpPhase::None:
+      break;
+  }
+  return c.tcp_connected ? "no Welcome within 10 s of connecting"
+                         : "TCP connect did not complete within 10 s";
+}
+
 // Streaming: 3 s without a snapshot. Before that: the handshake timeout from the start.
 Session::Impl::Clock::time_point Session::Impl::give_up_at(const Connection& c) {
   return c.phase == detail::UdpPhase::Streaming ? c.last_snapshot + detail::kSilenceTimeout
@@ -189,8 +206,7 @@ void Session::Impl::arm_timer(const std::shared_ptr<Connection>& c) {
 void Session::Impl::on_timer(const std::shared_ptr<Connection>& c) {
   const auto now = Clock::now();
   if (now >= give_up_at(*c)) {
-    lost(c, c->phase == detail::UdpPhase::Streaming ? "no snapshot for 3 s"
-                                                    : "no stream within 10 s of connecting");
+    lost(c, silence_reason(*c));
     return;
   }
   switch (c->phase) {

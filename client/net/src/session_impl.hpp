@@ -57,6 +57,7 @@ struct Connection {
   asio::ip::udp::socket udp;
   asio::steady_timer timer;
   bool closed = false;
+  bool tcp_connected = false;
 
   protocol::FrameParser parser;
   std::array<uint8_t, 16 * 1024> tcp_buf{};
@@ -136,6 +137,7 @@ struct Session::Impl : std::enable_shared_from_this<Session::Impl> {
   void arm_timer(const std::shared_ptr<Connection>& c);
   void on_timer(const std::shared_ptr<Connection>& c);
   static Clock::time_point give_up_at(const Connection& c);
+  static std::string silence_reason(const Connection& c);
   [[nodiscard]] bool current(const std::shared_ptr<Connection>& c) const {
     return c && !c->closed && c == conn;
   }
