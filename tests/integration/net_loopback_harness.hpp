@@ -50,6 +50,7 @@ public:
     uint16_t snapshot_rate = 30;
     bool encrypt = false;
     uint32_t budget_bps = 2'000'000;  // per client
+    uint32_t max_clients = 2000;
   };
 
   // Null (and `error` set) if the world or the server cannot start.
@@ -65,6 +66,7 @@ public:
     cfg.snapshot_rate = o.snapshot_rate;
     cfg.encrypt = o.encrypt;
     cfg.budget_bps = o.budget_bps;
+    cfg.max_clients = o.max_clients;
     auto server = net::Server::start(cfg, net::describe_scene(s->world_.scene()), s->quant_);
     if (!server) {
       error = server.error().message;

@@ -105,4 +105,30 @@ TEST(NetReconnect, ARefusalIsFinal) {
   EXPECT_EQ(s.stats().reconnects, 0u);
 }
 
+TEST(NetReconnect, AFullServerMeansTryAgainLater) {
+  std::string error;
+  SimServer::Options o;
+  o.max_clients = 1;
+  auto server = SimServer::start(o, error);
+  ASSERT_TRUE(server) << error;
+  IoThread io;
+  ClientConfig cfg;
+  cfg.port = server->port();
+  cfg.reconnect_min_s = 0.1;
+  cfg.reconnect_max_s = 0.2;
+  auto first = std::make_unique<Session>(io.io(), cfg);
+  first->start();
+  ASSERT_TRUE(wait_until([&] { return first->state() == ConnectionState::Streaming; }, 10s));
+  Session second(io.io(), cfg);
+  second.start();
+  // Refused as full: it waits and retries instead of giving up.
+  ASSERT_TRUE(wait_until([&] { return second.stats().reconnects >= 2; }, 10s));
+  EXPECT_NE(second.state(), ConnectionState::Rejected);
+  EXPECT_NE(second.reason().find("full"), std::string::npos) << second.reason();
+  // Room again once the first one leaves.
+  first.reset();
+  ASSERT_TRUE(wait_until([&] { return second.state() == ConnectionState::Streaming; }, 10s))
+      << second.reason();
+}
+
 }  // namespace
