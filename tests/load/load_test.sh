@@ -15,7 +15,7 @@ scene=content/scenes/plaza_10k.json
 spectators=1000
 players=20
 seconds=30
-verify=0.05
+verify=0.003  # 10k-agent decodes cost ~1.5 ms each: a few verifying clients, the rest header-only
 threads=1
 warmup=5
 while [ $# -gt 0 ]; do
