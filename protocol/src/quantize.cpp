@@ -1,6 +1,7 @@
-// Quantization to the wire (SPEC.md §5.1), the integer heading of a velocity (§5.3) and the
-// position prediction (§5.4). Everything the decoder recomputes is integer-only, so encoder and
-// decoder agree bit for bit on every platform and compiler.
+// Quantization to the wire (SPEC.md §5.1), the integer heading of a velocity (§5.3), the
+// position prediction and the derived velocity (§5.4, motion.hpp). Everything the decoder
+// recomputes is integer-only, so encoder and decoder agree bit for bit on every platform and
+// compiler.
 
 #include <algorithm>
 #include <array>
@@ -8,6 +9,7 @@
 #include <cstdlib>
 #include <numbers>
 
+#include "motion.hpp"
 #include "snapshot_model.hpp"
 #include "throng/protocol/snapshot.hpp"
 
@@ -34,12 +36,33 @@ static_assert(kHeadingSteps == 1024, "the table is for 10-bit headings");
 constexpr double kTwoPi = 2.0 * std::numbers::pi;
 constexpr double kCmPerM = 100.0;  // 1 / kPositionQuantum, exact in double
 
+// kBucketSteps[j] = the number of entries of kTanSteps ≤ 256 · j, j = 0 … 256: where the
+// search for t starts. Consecutive entries are more than 256 apart, so at most one more entry
+// lies in (256 · j, t] for t < 256 · (j + 1).
+constexpr std::array<uint8_t, 257> kBucketSteps = [] {
+  std::array<uint8_t, 257> b{};
+  for (size_t j = 0; j < b.size(); ++j) {
+    uint8_t n = 0;
+    while (n < kTanSteps.size() && kTanSteps[n] <= 256 * j) ++n;
+    b[j] = n;
+  }
+  return b;
+}();
+static_assert([] {
+  for (size_t k = 1; k < kTanSteps.size(); ++k) {
+    if (kTanSteps[k] - kTanSteps[k - 1] <= 256) return false;
+  }
+  return true;
+}());
+
 // Steps (0 … 128) of atan(num / den) for 0 ≤ num ≤ den, den > 0: how many boundaries the
 // ratio has passed, so the result rounds to the nearest step (within one at a boundary).
+// num ≤ 2^15, so num · 2^16 fits 32 bits.
 uint32_t octant_steps(uint32_t num, uint32_t den) {
-  const uint64_t t = (uint64_t{num} << 16) / den;
-  return static_cast<uint32_t>(std::upper_bound(kTanSteps.begin(), kTanSteps.end(), t) -
-                               kTanSteps.begin());
+  const uint32_t t = (num << 16) / den;  // ≤ 65536
+  uint32_t s = kBucketSteps[t >> 8];
+  if (s < kTanSteps.size() && kTanSteps[s] <= t) ++s;
+  return s;
 }
 
 uint16_t clamp_cm(double v, uint16_t max) {
@@ -76,12 +99,12 @@ uint16_t heading_of(int16_t vx, int16_t vy) {
 }
 
 uint16_t predict_position(uint16_t p, int16_t v, uint32_t ticks, uint16_t tick_rate) {
-  if (tick_rate == 0) return p;
-  // v / 50 m/s × ticks / rate s × 100 cm/m = 2·v·ticks / rate cm, rounded half away from zero.
-  const int64_t num = 2 * int64_t{v} * int64_t{ticks};
-  const int64_t mag = (2 * (num < 0 ? -num : num) + tick_rate) / (2 * int64_t{tick_rate});
-  const int64_t moved = int64_t{p} + (num < 0 ? -mag : mag);
-  return static_cast<uint16_t>(std::clamp<int64_t>(moved, 0, 65535));
+  return Motion(ticks, tick_rate).predict(p, v).p;
+}
+
+int16_t derive_velocity(int16_t v_base, int32_t displacement_cm, uint32_t ticks,
+                        uint16_t tick_rate) {
+  return Motion(ticks, tick_rate).derive(v_base, displacement_cm);
 }
 
 AgentState Quantization::quantize(uint32_t id, float x, float y, float vx, float vy,

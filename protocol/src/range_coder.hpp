@@ -1,17 +1,19 @@
 #pragma once
 // Adaptive binary range coder in the LZMA style (Igor Pavlov, LZMA SDK: LzmaEnc.c RangeEnc_*,
-// LzmaDec.c): 32-bit range, 64-bit low with a cache byte and carry propagation, 11-bit
-// probabilities adapted by a shift of 5, and direct (bypass) bits at probability 1/2.
-// SPEC.md §5.6 describes it exactly.
+// LzmaDec.c): 32-bit range, 64-bit low with a cache byte and carry propagation, and direct
+// (bypass) bits at probability 1/2. SPEC.md §5.6 describes it exactly.
 //
-// Two departures from LZMA: the encoder drops the first output byte (always 0, so the decoder
-// starts with 4 bytes instead of 5), and the encoder can roll back to a mark (the snapshot
-// encoder codes an agent, and undoes it when the part would overflow).
+// Departures from LZMA: probabilities have 15 bits instead of 11 and adapt at a rate that
+// slows with the bits seen (Prob) instead of a fixed shift of 5; the encoder drops the first
+// output byte (always 0, so the decoder starts with 4 bytes instead of 5); and the encoder can
+// roll back to a mark (the snapshot encoder codes an agent, and undoes it when the part would
+// overflow).
 //
 // The decoder is total: reading past the end yields zero bytes and sets overrun(); a part is
 // well formed only if the decoder ends having read exactly every byte with a zero code value
 // (the encoder's flush writes the final low, so the decoder's code is then 0).
 
+#include <bit>
 #include <cstddef>
 #include <cstdint>
 #include <span>
@@ -20,25 +22,39 @@
 
 namespace throng::protocol::rc {
 
-inline constexpr int kProbBits = 11;
-inline constexpr uint32_t kProbOne = 1u << kProbBits;  // probabilities of a 0 bit, in 1/2048
+inline constexpr int kProbBits = 15;
+inline constexpr uint32_t kProbOne = 1u << kProbBits;  // probabilities of a 0 bit, in 1/32768
 inline constexpr uint16_t kProbHalf = kProbOne / 2;
-inline constexpr int kMoveBits = 5;
 inline constexpr uint32_t kTop = 1u << 24;
+
+// An adaptive probability and how many bits it has seen (saturating at kMaxCount). It moves by
+// 1/2^s of the distance to the bit just coded, s = ⌊log2(n + 2)⌋ (1 … kMaxShift): close to
+// Laplace's rule of succession (n0 + 1) / (n + 2) while the model is fresh, so a part's models
+// learn in a few bits, then an exponential window of about 2^kMaxShift bits (LZMA's fixed
+// shift 5 learns slowly and, on 11 bits, cannot go below 1/64 for rare events).
+inline constexpr int kMaxShift = 6;
+inline constexpr uint8_t kMaxCount = (1u << kMaxShift) - 2;
+struct Prob {
+  uint16_t p = kProbHalf;  // probability of a 0 bit, in 1/kProbOne
+  uint8_t n = 0;           // bits seen, up to kMaxCount
+};
+inline void adapt(Prob& p, uint32_t b) {
+  const int s = std::bit_width(static_cast<unsigned>(p.n) + 2u) - 1;
+  const uint32_t up = p.p + ((kProbOne - p.p) >> s), down = p.p - (p.p >> s);
+  p.p = static_cast<uint16_t>(b == 0 ? up : down);
+  p.n = static_cast<uint8_t>(p.n + (p.n < kMaxCount ? 1 : 0));
+}
 
 class Encoder {
 public:
-  void bit(uint16_t& p, uint32_t b) {
+  void bit(Prob& p, uint32_t b) {
     journal_.emplace_back(&p, p);
-    const uint32_t bound = (range_ >> kProbBits) * p;
-    if (b == 0) {
-      range_ = bound;
-      p = static_cast<uint16_t>(p + ((kProbOne - p) >> kMoveBits));
-    } else {
-      low_ += bound;
-      range_ -= bound;
-      p = static_cast<uint16_t>(p - (p >> kMoveBits));
-    }
+    const uint32_t bound = (range_ >> kProbBits) * p.p;
+    // Branch-free: the bits are unpredictable by design (they carry the information).
+    const uint32_t one = 0u - (b & 1u);
+    low_ += bound & one;
+    range_ = (bound & ~one) | ((range_ - bound) & one);
+    adapt(p, b);
     normalize();
   }
 
@@ -51,8 +67,13 @@ public:
     }
   }
 
-  // Bytes the part body would have if finish() were called now.
-  [[nodiscard]] size_t size_if_finished() const { return shifts_ + 4; }
+  // Bytes the body would have if a 0 bit were coded with `p` and then finish() called.
+  [[nodiscard]] size_t size_if_finished_after_zero(const Prob& p) const {
+    uint32_t r = (range_ >> kProbBits) * p.p;
+    size_t n = 0;
+    for (; r < kTop; r <<= 8) ++n;
+    return shifts_ + n + 4;
+  }
 
   std::vector<uint8_t> finish() {
     for (int i = 0; i < 5; ++i) shift_low();
@@ -121,7 +142,7 @@ private:
   size_t shifts_ = 0;
   bool skip_first_ = true;
   std::vector<uint8_t> out_;
-  std::vector<std::pair<uint16_t*, uint16_t>> journal_;
+  std::vector<std::pair<Prob*, Prob>> journal_;
 };
 
 class Decoder {
@@ -130,18 +151,14 @@ public:
     for (int i = 0; i < 4; ++i) code_ = (code_ << 8) | next();
   }
 
-  uint32_t bit(uint16_t& p) {
-    const uint32_t bound = (range_ >> kProbBits) * p;
-    uint32_t b = 0;
-    if (code_ < bound) {
-      range_ = bound;
-      p = static_cast<uint16_t>(p + ((kProbOne - p) >> kMoveBits));
-    } else {
-      code_ -= bound;
-      range_ -= bound;
-      p = static_cast<uint16_t>(p - (p >> kMoveBits));
-      b = 1;
-    }
+  uint32_t bit(Prob& p) {
+    const uint32_t bound = (range_ >> kProbBits) * p.p;
+    // Branch-free, as the encoder.
+    const uint32_t b = code_ >= bound ? 1u : 0u;
+    const uint32_t one = 0u - b;
+    code_ -= bound & one;
+    range_ = (bound & ~one) | ((range_ - bound) & one);
+    adapt(p, b);
     normalize();
     return b;
   }

@@ -19,7 +19,7 @@ Expected<DecodedPart> decode_part(const Quantization& q, const View* baseline,
   if (!full && (baseline == nullptr || baseline->tick != h.baseline_tick)) return Drop::NoBaseline;
   static const std::vector<AgentState> kEmpty;
   const std::vector<AgentState>& base = full ? kEmpty : baseline->agents;
-  const uint32_t dticks = full ? 0 : h.tick - h.baseline_tick;
+  const Motion mo(full ? 0 : h.tick - h.baseline_tick, q.tick_rate);
   const WireLimits l(q);
 
   auto bi = std::lower_bound(base.begin(), base.end(), h.id_lo,
@@ -30,6 +30,10 @@ Expected<DecodedPart> decode_part(const Quantization& q, const View* baseline,
   PartContext ctx;
   DecodedPart out;
   out.header = h;
+  // Room for the baseline agents in range (most are kept); adds grow it.
+  const auto be = std::upper_bound(bi, base.end(), h.id_hi,
+                                   [](uint32_t id, const AgentState& a) { return id < a.id; });
+  out.agents.reserve(static_cast<size_t>(be - bi));
   uint64_t next_id = h.id_lo;  // smallest id the next add may have
   for (size_t items = 0;; ++items) {
     const bool has_base = bi != base.end() && bi->id <= h.id_hi;
@@ -53,7 +57,7 @@ Expected<DecodedPart> decode_part(const Quantization& q, const View* baseline,
         ctx.prev_add = false;
       } else {
         AgentState t;
-        code_kept(side, m, ctx, l, dticks, q.tick_rate, b, t);
+        code_kept(side, m, ctx, l, mo, b, t, false);
         if (side.bad) break;
         out.agents.push_back(t);
       }

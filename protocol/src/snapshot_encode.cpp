@@ -1,7 +1,8 @@
 // Snapshot encoder (SPEC.md §5.5, §5.8): walks the union of baseline and target ids in order and
 // codes each item (add, removed, kept) into the current part; a part is closed before the item
 // that would make it overflow (the item is coded, found too big, rolled back, and coded again
-// at the start of a fresh part).
+// at the start of a fresh part). What each item decodes as does not depend on the part it lands
+// in, so the reconstructed target (EncodedSnapshot::view) is built alongside.
 
 #include <algorithm>
 
@@ -16,12 +17,14 @@ constexpr size_t kMaxParts = 255;
 
 class PartWriter {
 public:
-  PartWriter(const WireLimits& l, uint32_t dticks, uint16_t tick_rate, size_t max_body)
-      : l_(l), dticks_(dticks), tick_rate_(tick_rate), max_body_(max_body) {}
+  PartWriter(const WireLimits& l, const Motion& mo, size_t max_body)
+      : l_(l), mo_(mo), max_body_(max_body) {}
 
   // Codes one item; false (and nothing coded) if it does not fit this part any more.
-  // `base` null: an add; `target` null: a removal.
-  bool code(const AgentState* base, const AgentState* target, uint32_t last_id, bool force) {
+  // `base` null: an add; `target` null: a removal. For a kept agent, `target` is the state
+  // decoders will reconstruct (kept_state or, held, the baseline's).
+  bool code(const AgentState* base, const AgentState* target, bool held, uint32_t last_id,
+            bool force) {
     if (!force && items_ >= kMaxItemsPerPart) return false;
     const auto mark = enc_.mark();
     const PartContext saved = ctx_;
@@ -37,11 +40,12 @@ public:
         ctx_.prev_add = false;
       } else {
         AgentState t = *target;
-        code_kept(side, m_, ctx_, l_, dticks_, tick_rate_, *base, t);
+        code_kept(side, m_, ctx_, l_, mo_, *base, t, held);
       }
     }
-    // One byte of slack: the end-of-part bit still has to fit.
-    if (!force && enc_.size_if_finished() + 1 > max_body_) {
+    // The end-of-part bit still has to fit.
+    if (!force &&
+        enc_.size_if_finished_after_zero(m_.add_follows[ctx_.prev_add ? 1 : 0]) > max_body_) {
       enc_.rollback(mark);
       ctx_ = saved;
       return false;
@@ -62,8 +66,7 @@ public:
 
 private:
   const WireLimits& l_;
-  uint32_t dticks_;
-  uint16_t tick_rate_;
+  const Motion& mo_;
   size_t max_body_;
   rc::Encoder enc_;
   PartModels m_;
@@ -83,7 +86,7 @@ EncodedSnapshot encode_snapshot(const Quantization& q, const View* baseline, con
   out.tick = target.tick;
   out.baseline_tick = baseline ? baseline->tick : kNoTick;
   out.agents = target.agents.size();
-  const uint32_t dticks = baseline ? target.tick - baseline->tick : 0;
+  const Motion mo(baseline ? target.tick - baseline->tick : 0, q.tick_rate);
   const size_t max_body =
       options.max_part_bytes > kPartHeaderBytes ? options.max_part_bytes - kPartHeaderBytes : 0;
 
@@ -92,9 +95,11 @@ EncodedSnapshot encode_snapshot(const Quantization& q, const View* baseline, con
     uint32_t id_lo, id_hi;
   };
   std::vector<Pending> parts;
-  auto writer = std::make_unique<PartWriter>(l, dticks, q.tick_rate, max_body);
+  auto writer = std::make_unique<PartWriter>(l, mo, max_body);
   uint32_t id_lo = 0;
   writer->start(id_lo);
+  auto view = std::make_shared<View>();
+  view->tick = target.tick;
 
   static const std::vector<AgentState> kEmpty;
   const auto& base = baseline ? baseline->agents : kEmpty;
@@ -106,12 +111,14 @@ EncodedSnapshot encode_snapshot(const Quantization& q, const View* baseline, con
     return n;
   };
   const size_t bn = usable(base), tn = usable(tgt);
+  view->agents.reserve(tn);
   size_t bi = 0, ti = 0;
   while (bi < bn || ti < tn) {
     const AgentState* b = nullptr;
     const AgentState* t = nullptr;
     AgentState lb, lt;
     uint32_t id = 0;
+    bool held = false;
     if (ti >= tn || (bi < bn && base[bi].id < tgt[ti].id)) {
       lb = legal(base[bi++], l);
       b = &lb;
@@ -126,23 +133,35 @@ EncodedSnapshot encode_snapshot(const Quantization& q, const View* baseline, con
       b = &lb;
       t = &lt;
       id = lb.id;
+      // Held: the target was given the baseline's state (an agent the server did not update),
+      // or coding it would reconstruct exactly that (an agent at rest).
+      held = lt == lb;
+      if (!held) {
+        lt = kept_state(mo, lb, lt, options.heading_tolerance);
+        held = lt == lb;
+      }
+      if (held) lt = lb;
     }
     // An add may take any id up to the next baseline agent (or the end of the id space).
     const uint32_t last_id = bi < bn ? base[bi].id - 1 : kNoAgent - 1;
+    const uint32_t item_id = b ? id : last_id;
     // The last part allowed takes what is left, even past max_part_bytes (see SPEC.md §5.5).
     const bool last_part = parts.size() + 1 >= kMaxParts;
-    if (writer->code(b, t, b ? id : last_id, last_part)) continue;
-    if (writer->items() == 0) {
-      writer->code(b, t, b ? id : last_id, true);  // too big even alone: send it anyway
-      continue;
+    if (!writer->code(b, t, held, item_id, last_part)) {
+      if (writer->items() == 0) {
+        writer->code(b, t, held, item_id, true);  // too big even alone: send it anyway
+      } else {
+        parts.push_back({writer->finish(), id_lo, id - 1});
+        id_lo = id;
+        writer = std::make_unique<PartWriter>(l, mo, max_body);
+        writer->start(id_lo);
+        if (!writer->code(b, t, held, item_id, false)) writer->code(b, t, held, item_id, true);
+      }
     }
-    parts.push_back({writer->finish(), id_lo, id - 1});
-    id_lo = id;
-    writer = std::make_unique<PartWriter>(l, dticks, q.tick_rate, max_body);
-    writer->start(id_lo);
-    if (!writer->code(b, t, b ? id : last_id, false)) writer->code(b, t, b ? id : last_id, true);
+    if (t != nullptr) view->agents.push_back(lt);
   }
   parts.push_back({writer->finish(), id_lo, kNoAgent});
+  out.view = std::move(view);
 
   PartHeader h;
   h.tick = out.tick;

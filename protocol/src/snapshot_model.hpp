@@ -52,37 +52,31 @@ inline AgentState legal(AgentState a, const WireLimits& l) {
   return a;
 }
 
+inline constexpr size_t kFractionBuckets = 3;
+inline constexpr size_t kResidualContexts = 1 + kFractionBuckets;
+
 struct PartModels {
   // Item structure.
-  std::array<uint16_t, 2> add_follows;  // by: the previous item was an add
-  uint16_t removed = rc::kProbHalf;
-  std::array<uint16_t, 2> held;  // by: the previous kept agent was held
+  std::array<rc::Prob, 2> add_follows;  // by: the previous item was an add
+  rc::Prob removed;
+  std::array<rc::Prob, 2> held;  // by: the previous kept agent was held
   ValueModel gap;                // ids skipped before an add
   // Attributes.
-  uint16_t same_attrs = rc::kProbHalf;     // add: kind, team, flags as the previous agent
-  uint16_t attrs_changed = rc::kProbHalf;  // kept: kind, team or flags changed
+  rc::Prob same_attrs;     // add: kind, team, flags as the previous agent
+  rc::Prob attrs_changed;  // kept: kind, team or flags changed
   ValueModel kind, team, flags;
-  // Kept agents: residuals against the baseline.
-  std::array<ValueModel, 2> dvx;  // by: previous kept agent's dvx ≠ 0
-  std::array<ValueModel, 2> dvy;  // by: this agent's dvx ≠ 0
-  std::array<ValueModel, 3> dx;   // by: min(|dvx|, 2)
-  std::array<ValueModel, 3> dy;   // by: min(|dvy|, 2)
+  // Kept agents: position residuals against the prediction (contexts: snapshot_agent.hpp).
+  std::array<ValueModel, kResidualContexts> dx, dy;
   ValueModel dheading;
-  std::array<uint16_t, 2> derived;  // heading is heading_of(v); by: add, kept
+  std::array<rc::Prob, 2> derived;  // heading is heading_of(v); by: add, kept
   // Adds: absolute velocity.
   ValueModel vx, vy;
-  PartModels() {
-    add_follows.fill(rc::kProbHalf);
-    held.fill(rc::kProbHalf);
-    derived.fill(rc::kProbHalf);
-  }
 };
 
 // Running state of a part, besides the models: what the contexts look at.
 struct PartContext {
   bool prev_add = false;
   bool prev_held = false;
-  int32_t prev_dvx = 0;
   AgentState prev;  // the previous agent coded (target state), for same_attrs
 };
 

@@ -30,15 +30,10 @@ constexpr size_t tree_offset(int k) {
 struct ValueModel {
   static constexpr int kMaxExp = 31;  // k ≤ 31; the unary run stops there without a 0
   static constexpr int kTreeExp = 5;  // k = 1 … 5: mantissa by bit tree
-  uint16_t zero = rc::kProbHalf;
-  std::array<uint16_t, kMaxExp> exp;
-  std::array<uint16_t, kMaxExp + 1> top;  // k > kTreeExp
-  std::array<uint16_t, tree_offset(kTreeExp + 1)> tree;
-  ValueModel() {
-    exp.fill(rc::kProbHalf);
-    top.fill(rc::kProbHalf);
-    tree.fill(rc::kProbHalf);
-  }
+  rc::Prob zero;
+  std::array<rc::Prob, kMaxExp> exp;
+  std::array<rc::Prob, kMaxExp + 1> top;  // k > kTreeExp
+  std::array<rc::Prob, tree_offset(kTreeExp + 1)> tree;
 };
 
 inline void encode_value(rc::Encoder& e, ValueModel& m, uint32_t v) {
@@ -52,7 +47,7 @@ inline void encode_value(rc::Encoder& e, ValueModel& m, uint32_t v) {
   if (k < ValueModel::kMaxExp) e.bit(m.exp[k], 0);
   if (k == 0) return;
   if (k <= ValueModel::kTreeExp) {
-    uint16_t* t = &m.tree[tree_offset(k)];
+    rc::Prob* t = &m.tree[tree_offset(k)];
     uint32_t node = 1;
     for (int i = k - 1; i >= 0; --i) {
       const uint32_t b = (v >> i) & 1u;
@@ -71,7 +66,7 @@ inline uint32_t decode_value(rc::Decoder& d, ValueModel& m) {
   while (k < ValueModel::kMaxExp && d.bit(m.exp[k]) != 0) ++k;
   if (k == 0) return 1;
   if (k <= ValueModel::kTreeExp) {
-    uint16_t* t = &m.tree[tree_offset(k)];
+    rc::Prob* t = &m.tree[tree_offset(k)];
     uint32_t node = 1;
     for (int i = 0; i < k; ++i) node = (node << 1) | d.bit(t[node - 1]);
     return node;  // the leading 1 and the k mantissa bits

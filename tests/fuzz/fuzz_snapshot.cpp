@@ -1,6 +1,7 @@
 // libFuzzer target: snapshot parts off the network. decode_part with and without the baseline
 // must return a value or a Drop, never crash or hang; a part that decodes must re-encode to
-// the same agents; assemble must refuse a duplicated part.
+// parts that decode to the encoder's own reconstruction (EncodedSnapshot::view), with the same
+// agents (headings aside, see below); assemble must refuse a duplicated part.
 
 #include <cstdlib>
 
@@ -34,14 +35,21 @@ extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
       parts.push_back(std::move(*again));
     }
     auto whole = protocol::assemble(parts);
-    if (!whole) std::abort();
+    if (!whole || whole->agents != enc.view->agents) std::abort();
     // Agents outside this part's range come from the baseline in the re-encoding; compare
-    // only the range.
+    // only the range. Positions, ids and attributes come back exactly, and velocities too
+    // (kept agents' are derived from the same positions and baseline); a heading may not: the
+    // encoder picks the derived heading where the decoded one was merely close to it.
     std::vector<protocol::AgentState> in;
-    for (const auto& a : whole->agents) {
+    for (auto a : whole->agents) {
       if (a.id >= d->header.id_lo && a.id <= d->header.id_hi) in.push_back(a);
     }
-    if (in != d->agents) std::abort();
+    if (in.size() != d->agents.size()) std::abort();
+    for (size_t i = 0; i < in.size(); ++i) {
+      protocol::AgentState a = in[i];
+      a.heading = d->agents[i].heading;
+      if (a != d->agents[i]) std::abort();
+    }
     std::vector<protocol::DecodedPart> dup = {*d, *d};
     if (d->header.count != 2 && protocol::assemble(dup)) std::abort();
   }

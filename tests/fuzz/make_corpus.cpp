@@ -48,6 +48,10 @@ int main(int argc, char** argv) {
   write(out + "/snapshot/delta", delta.parts[0]);
   write(out + "/snapshot/full", full.parts[0]);
   write(out + "/snapshot/small_part", small.parts.at(small.parts.size() / 2));
+  EncodeOptions exact_headings;
+  exact_headings.heading_tolerance = 0;  // explicit headings wherever the derived one is off
+  write(out + "/snapshot/delta_explicit_headings",
+        encode_snapshot(fuzz::kQuant, &base, target, 777, exact_headings).parts[0]);
   View empty;
   empty.tick = fuzz::kTargetTick;
   write(out + "/snapshot/empty", encode_snapshot(fuzz::kQuant, nullptr, empty, 0).parts[0]);

@@ -1,18 +1,29 @@
 // Snapshot codec properties: for random worlds, baselines, adds, removes, held agents, ticks
 // across the wrap, agents on the bounds and extreme velocities, every part decodes on its own
-// to exactly the target's agents in its range, and the parts assemble to the target. Damaged
-// parts are refused with a reason, never a crash.
+// to exactly the encoder's reconstruction (EncodedSnapshot::view) in its range, the parts
+// assemble to it, and it is what SPEC.md says a client gets (recomputed here independently:
+// positions and attributes as given, velocities of kept agents derived, adds as given).
+// Chains of deltas, each against the previous decoded view, stay exact. Damaged parts are
+// refused with a reason, never a crash.
 
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <numbers>
+#include <ostream>
 #include <random>
 
 #include "throng/protocol/snapshot.hpp"
 
 namespace throng::protocol {
+
+// Readable failures (gtest would print the bytes, padding included).
+void PrintTo(const AgentState& a, std::ostream* os) {
+  *os << "{id " << a.id << " x " << a.x << " y " << a.y << " v " << a.vx << "," << a.vy << " h "
+      << a.heading << " k" << int{a.kind} << " t" << int{a.team} << " f" << int{a.flags} << "}";
+}
+
 namespace {
 
 const Quantization kQ{-20.0f, -10.0f, 60.0f, 50.0f, 60};  // 80 m × 60 m
@@ -115,23 +126,106 @@ std::vector<AgentState> in_range(const View& v, uint32_t lo, uint32_t hi) {
   return out;
 }
 
-// Decodes every part alone, checks it against the target's agents in its range, assembles.
-View decode_all(const Quantization& q, const View* baseline, const View& target,
-                const EncodedSnapshot& enc, size_t max_part_bytes) {
+// Decodes every part alone, checks it against the encoder's reconstruction (EncodedSnapshot::
+// view) in its range, assembles, and checks the whole against the view too.
+View decode_all(const Quantization& q, const View* baseline, const EncodedSnapshot& enc,
+                size_t max_part_bytes) {
+  EXPECT_NE(enc.view, nullptr);
+  if (!enc.view) return {};
+  EXPECT_EQ(enc.view->tick, enc.tick);
   std::vector<DecodedPart> parts;
   for (const auto& bytes : enc.parts) {
     EXPECT_LE(bytes.size(), max_part_bytes);
     auto p = decode_part(q, baseline, bytes);
     EXPECT_TRUE(p.has_value()) << drop_name(p.error());
     if (!p) return {};
-    EXPECT_EQ(p->agents, in_range(target, p->header.id_lo, p->header.id_hi));
-    EXPECT_EQ(p->header.tick, target.tick);
+    EXPECT_EQ(p->agents, in_range(*enc.view, p->header.id_lo, p->header.id_hi));
+    EXPECT_EQ(p->header.tick, enc.tick);
     parts.push_back(std::move(*p));
   }
   std::shuffle(parts.begin(), parts.end(), std::mt19937(1));
   auto v = assemble(std::move(parts));
   EXPECT_TRUE(v.has_value());
-  return v ? *v : View{};
+  if (!v) return {};
+  EXPECT_EQ(v->tick, enc.view->tick);
+  EXPECT_EQ(v->agents, enc.view->agents);
+  return *v;
+}
+
+// The agent as the wire can carry it (SPEC.md §5.8: out-of-range values are brought in range).
+AgentState legal_ref(AgentState a, const Quantization& q) {
+  const auto mx = static_cast<uint16_t>(std::lround((q.max_x - q.min_x) * 100));
+  const auto my = static_cast<uint16_t>(std::lround((q.max_y - q.min_y) * 100));
+  a.x = std::min(a.x, mx);
+  a.y = std::min(a.y, my);
+  a.heading &= kHeadingSteps - 1;
+  if (a.kind > 2) a.kind = 0;
+  a.flags &= kFlagLeader | kFlagPlayer | kFlagHeadingFree;
+  a.reserved = 0;
+  return a;
+}
+
+// SPEC.md §5.4's derived velocity, recomputed here from its definition with its own rounding
+// (quotient and remainder rather than the codec's ⌊(2|a| + b) / 2b⌋): the measured velocity
+// m = round(d · rate / (2 · ticks)) steps, then v = v_b + round((m − v_b) · a) with the gain
+// a = A / (A + R), A = (min(ticks, 1024) · 30)², R = rate².
+int64_t round_ref(int64_t n, int64_t den) {
+  int64_t q = n / den;
+  const int64_t r = n % den;
+  if (2 * std::abs(r) >= den) q += n < 0 ? -1 : 1;
+  return q;
+}
+int16_t derived_ref(int16_t v_b, int64_t d, uint32_t ticks, uint16_t rate) {
+  if (ticks == 0) return v_b;
+  const int64_t m = round_ref(d * rate, 2 * int64_t{ticks});
+  const int64_t k = int64_t{std::min<uint32_t>(ticks, 1024)} * 30;
+  const int64_t a = k * k, r = int64_t{rate} * rate;
+  return static_cast<int16_t>(
+      std::clamp<int64_t>(v_b + round_ref((m - v_b) * a, a + r), -32768, 32767));
+}
+
+// What a client must end up with for `target` encoded against `base` (both legal here), from
+// SPEC.md §5.8 and EncodeOptions' heading rule: held agents (given exactly the baseline's
+// state, or whose coding would change nothing) are the baseline's; other kept agents have the
+// target's position and attributes, derived velocities, and the derived velocity's heading
+// unless the rule keeps the given one; adds are the target's as given.
+View expected_view(const Quantization& q, const View* base, const View& target,
+                   uint16_t tolerance) {
+  if (base != nullptr && base->tick == kNoTick) base = nullptr;  // not nameable: sent full
+  View out;
+  out.tick = target.tick;
+  const uint32_t ticks = base ? target.tick - base->tick : 0;
+  for (const AgentState& given : target.agents) {
+    const AgentState g = legal_ref(given, q);
+    const AgentState* b0 = nullptr;
+    if (base != nullptr) {
+      auto it = std::lower_bound(base->agents.begin(), base->agents.end(), g.id,
+                                 [](const AgentState& a, uint32_t id) { return a.id < id; });
+      if (it != base->agents.end() && it->id == g.id) b0 = &*it;
+    }
+    if (b0 == nullptr) {
+      out.agents.push_back(g);
+      continue;
+    }
+    const AgentState b = legal_ref(*b0, q);
+    if (g == b) {
+      out.agents.push_back(b);
+      continue;
+    }
+    AgentState k = g;
+    k.vx = derived_ref(b.vx, int64_t{g.x} - b.x, ticks, q.tick_rate);
+    k.vy = derived_ref(b.vy, int64_t{g.y} - b.y, ticks, q.tick_rate);
+    if ((k.flags & kFlagHeadingFree) == 0 && (k.vx != 0 || k.vy != 0)) {
+      const uint16_t h = heading_of(k.vx, k.vy);
+      const double given_speed =
+          std::hypot(static_cast<double>(g.vx), static_cast<double>(g.vy));  // wire steps
+      int off = std::abs(int{g.heading} - int{h});
+      off = std::min(off, kHeadingSteps - off);
+      k.heading = given_speed < 4 || off <= tolerance ? h : g.heading;
+    }
+    out.agents.push_back(k);  // k == b is coded held, which decodes the same
+  }
+  return out;
 }
 
 TEST(Snapshot, FullSnapshotsRoundTrip) {
@@ -142,9 +236,9 @@ TEST(Snapshot, FullSnapshotsRoundTrip) {
     EXPECT_EQ(enc.baseline_tick, kNoTick);
     EXPECT_EQ(enc.agents, n);
     ASSERT_GE(enc.parts.size(), 1u);
-    const View got = decode_all(kQ, nullptr, t, enc, 1100);
+    const View got = decode_all(kQ, nullptr, enc, 1100);
     EXPECT_EQ(got.tick, t.tick);
-    EXPECT_EQ(got.agents, t.agents) << n;
+    EXPECT_EQ(got.agents, t.agents) << n;  // a full snapshot carries everything as given
   }
 }
 
@@ -160,9 +254,10 @@ TEST(Snapshot, DeltasRoundTripOverManyGenerations) {
       const size_t max_part = gen % 3 == 0 ? 300 : 1100;
       const auto enc = encode_snapshot(kQ, &base, target, 42, EncodeOptions{max_part});
       EXPECT_EQ(enc.baseline_tick, base.tick);
-      const View got = decode_all(kQ, &base, target, enc, max_part);
-      ASSERT_EQ(got.agents, target.agents) << "seed " << seed << " gen " << gen;
-      base = got;
+      const View got = decode_all(kQ, &base, enc, max_part);
+      ASSERT_EQ(got.agents, expected_view(kQ, &base, target, 128).agents)
+          << "seed " << seed << " gen " << gen;
+      base = got;  // as a server does: the next baseline is what the client decoded
     }
   }
 }
@@ -174,9 +269,168 @@ TEST(Snapshot, RandomBaselinesAgainstUnrelatedTargets) {
         random_view(r, static_cast<uint32_t>(r.uniform(0, 1000)), r.uniform(0, 300), 0, 5);
     const View target = random_view(r, base.tick + static_cast<uint32_t>(r.uniform(0, 100000)),
                                     r.uniform(0, 300), 0, 5);
-    const auto enc = encode_snapshot(kQ, &base, target, 0);
-    EXPECT_EQ(decode_all(kQ, &base, target, enc, 1100).agents, target.agents);
+    const uint16_t tolerance = i % 2 == 0 ? 128 : 0;
+    EncodeOptions o;
+    o.heading_tolerance = tolerance;
+    const auto enc = encode_snapshot(kQ, &base, target, 0, o);
+    EXPECT_EQ(decode_all(kQ, &base, enc, 1100).agents,
+              expected_view(kQ, &base, target, tolerance).agents);
   }
+}
+
+// A server's stream: a float world walks and turns, quantized every 2 ticks, each snapshot
+// encoded against the previous one as decoded. Positions stay within half a centimetre of the
+// truth, velocities are exactly the derived ones, and the derived velocities follow the truth.
+TEST(Snapshot, ChainedDeltasOfAWalkingWorldStayExact) {
+  std::mt19937 g(31);
+  std::uniform_real_distribution<float> ux(kQ.min_x + 5, kQ.max_x - 5),
+      uy(kQ.min_y + 5, kQ.max_y - 5);
+  std::uniform_real_distribution<float> uv(-1.5f, 1.5f), ut(-2.0f, 2.0f);
+  struct Walker {
+    float x, y, vx, vy, turn;
+  };
+  std::vector<Walker> w(2000);
+  for (auto& a : w) a = {ux(g), uy(g), uv(g), uv(g), ut(g)};
+  auto quantized = [&](uint32_t tick) {
+    View v;
+    v.tick = tick;
+    for (size_t i = 0; i < w.size(); ++i) {
+      v.agents.push_back(kQ.quantize(static_cast<uint32_t>(i + 1), w[i].x, w[i].y, w[i].vx, w[i].vy,
+                                     NAN, WireKind::Virtual, 1, 0, 0));
+    }
+    return v;
+  };
+  const float dt = 1.0f / 60;
+  View decoded = *encode_snapshot(kQ, nullptr, quantized(0), 0).view;
+  double err2 = 0;
+  size_t n = 0;
+  for (uint32_t tick = 2; tick <= 600; tick += 2) {
+    for (int s = 0; s < 2; ++s) {
+      for (auto& a : w) {
+        const float c = std::cos(a.turn * dt), sn = std::sin(a.turn * dt);
+        const float vx = a.vx * c - a.vy * sn, vy = a.vx * sn + a.vy * c;
+        a.vx = vx;
+        a.vy = vy;
+        a.x += a.vx * dt;
+        a.y += a.vy * dt;
+        if (a.x < kQ.min_x + 1 || a.x > kQ.max_x - 1) a.vx = -a.vx;
+        if (a.y < kQ.min_y + 1 || a.y > kQ.max_y - 1) a.vy = -a.vy;
+      }
+    }
+    const View target = quantized(tick);
+    const auto enc = encode_snapshot(kQ, &decoded, target, tick);
+    const View got = decode_all(kQ, &decoded, enc, 1100);
+    ASSERT_EQ(got.agents, expected_view(kQ, &decoded, target, 128).agents) << tick;
+    ASSERT_EQ(got.agents.size(), w.size());
+    for (size_t i = 0; i < w.size(); ++i) {
+      ASSERT_LE(std::fabs(kQ.x_of(got.agents[i]) - w[i].x), 0.005f + 1e-4f);
+      ASSERT_LE(std::fabs(kQ.y_of(got.agents[i]) - w[i].y), 0.005f + 1e-4f);
+      if (tick > 60) {
+        const double ex = Quantization::vx_of(got.agents[i]) - w[i].vx;
+        const double ey = Quantization::vy_of(got.agents[i]) - w[i].vy;
+        err2 += ex * ex + ey * ey;
+        ++n;
+      }
+    }
+    decoded = got;
+  }
+  // 1 cm positions 1/30 s apart measure a velocity to ±0.3 m/s; the filter brings the error
+  // well under that (a turning walker's true velocity changes by up to 0.1 m/s a snapshot).
+  EXPECT_LT(std::sqrt(err2 / static_cast<double>(n)), 0.15);
+}
+
+TEST(Snapshot, AgentsGivenTheBaselineStateAreHeldWithTheirVelocity) {
+  // A server holds an agent (interest management) by giving the baseline's state again: the
+  // client keeps it exactly, velocity included, instead of deriving a velocity of zero.
+  View base;
+  base.tick = 100;
+  AgentState a;
+  a.id = 3;
+  a.x = 1000;
+  a.y = 2000;
+  a.vx = 50;
+  a.vy = -20;
+  a.heading = heading_of(50, -20);
+  base.agents = {a};
+  View target = base;
+  target.tick = 104;
+  const auto held = encode_snapshot(kQ, &base, target, 0);
+  EXPECT_EQ(decode_all(kQ, &base, held, 1100).agents, base.agents);
+  // The same agent given as standing still where it was: now its velocity is derived (most
+  // of the way to zero: 4 ticks at 60 Hz give the filter a gain of 120² / (120² + 60²) = 4/5).
+  target.agents[0].vx = 0;
+  target.agents[0].vy = 0;
+  const View got = decode_all(kQ, &base, encode_snapshot(kQ, &base, target, 0), 1100);
+  ASSERT_EQ(got.agents.size(), 1u);
+  EXPECT_EQ(got.agents[0].x, 1000);
+  EXPECT_EQ(got.agents[0].vx, derived_ref(50, 0, 4, 60));
+  EXPECT_EQ(got.agents[0].vx, 10);  // 50 − 50 · 4/5
+  EXPECT_EQ(got.agents[0].vy, -4);  // −20 + 20 · 4/5
+}
+
+TEST(Snapshot, AnAgentAtRestIsHeldOnceItsVelocityHasSettled) {
+  View base;
+  base.tick = 10;
+  AgentState a;
+  a.id = 1;
+  a.x = 500;
+  a.y = 500;
+  a.vx = 40;
+  a.heading = 0;
+  base.agents = {a};
+  View still = base;
+  still.agents[0].vx = 0;  // given at rest at the same place
+  size_t settled_at = 0;
+  for (int i = 1; i <= 20 && settled_at == 0; ++i) {
+    still.tick = base.tick + 2;
+    const auto enc = encode_snapshot(kQ, &base, still, 0);
+    const View got = decode_all(kQ, &base, enc, 1100);
+    ASSERT_EQ(got.agents.size(), 1u);
+    EXPECT_EQ(got.agents[0].x, 500);
+    if (got.agents[0].vx == 0 && got.agents[0].vy == 0) settled_at = static_cast<size_t>(i);
+    View next = got;
+    next.tick = still.tick;
+    base = next;
+  }
+  ASSERT_GT(settled_at, 0u);  // the filter reaches zero (alpha 1/2 never sticks at ±1)
+  // Settled, the agent codes as held: a couple of bits, not two residuals and a heading.
+  still.tick = base.tick + 2;
+  View many_base = base, many = still;
+  for (uint32_t id = 2; id <= 2000; ++id) {
+    AgentState b = base.agents[0];
+    b.id = id;
+    many_base.agents.push_back(b);
+    many.agents.push_back({b.id, b.x, b.y, 1, 0, b.heading});  // a velocity, but no move
+  }
+  const auto enc = encode_snapshot(kQ, &many_base, many, 0);
+  EXPECT_EQ(decode_all(kQ, &many_base, enc, 1100).agents, many_base.agents);
+  EXPECT_LT(enc.payload_bits, 2000u / 4);
+}
+
+TEST(Snapshot, HeadingToleranceZeroSendsEveryHeadingAsGiven) {
+  Rng r(33);
+  View base = random_view(r, 10, 1000, 0, 1);
+  View target = evolve(r, base, 2, kQ);
+  EncodeOptions exact;
+  exact.heading_tolerance = 0;
+  const auto enc = encode_snapshot(kQ, &base, target, 0, exact);
+  const View got = decode_all(kQ, &base, enc, 1100);
+  ASSERT_EQ(got.agents.size(), target.agents.size());
+  size_t derived_differs = 0;
+  for (size_t i = 0; i < got.agents.size(); ++i) {
+    const AgentState& t = target.agents[i];
+    const AgentState& d = got.agents[i];
+    EXPECT_EQ(d.x, t.x);
+    EXPECT_EQ(d.y, t.y);
+    const bool slow = std::hypot(static_cast<double>(t.vx), static_cast<double>(t.vy)) < 4;
+    if (!slow || (d.vx == 0 && d.vy == 0) || (t.flags & kFlagHeadingFree) != 0) {
+      EXPECT_EQ(d.heading, t.heading) << t.id;
+    }
+    if (d.vx != t.vx || d.vy != t.vy) ++derived_differs;
+  }
+  EXPECT_GT(derived_differs, 0u);  // the velocities are derived, not sent
+  // The default tolerance is cheaper.
+  EXPECT_LT(encode_snapshot(kQ, &base, target, 0).payload_bits, enc.payload_bits);
 }
 
 TEST(Snapshot, HeldAgentsAndEmptyTargetsAreCheap) {
@@ -185,19 +439,42 @@ TEST(Snapshot, HeldAgentsAndEmptyTargetsAreCheap) {
   View same = base;
   same.tick = 12;
   const auto held = encode_snapshot(kQ, &base, same, 0);
-  EXPECT_EQ(decode_all(kQ, &base, same, held, 1100).agents, same.agents);
+  EXPECT_EQ(decode_all(kQ, &base, held, 1100).agents, same.agents);
   EXPECT_LT(held.payload_bits, 5000u / 4);  // well under a bit per agent
   View empty;
   empty.tick = 13;
   const auto gone = encode_snapshot(kQ, &base, empty, 0);
   ASSERT_EQ(gone.parts.size(), 1u);
-  EXPECT_TRUE(decode_all(kQ, &base, empty, gone, 1100).agents.empty());
+  EXPECT_TRUE(decode_all(kQ, &base, gone, 1100).agents.empty());
   const auto nothing = encode_snapshot(kQ, nullptr, empty, 0);
   ASSERT_EQ(nothing.parts.size(), 1u);
   auto h = parse_part_header(nothing.parts[0]);
   ASSERT_TRUE(h.has_value());
   EXPECT_EQ(h->id_lo, 0u);
   EXPECT_EQ(h->id_hi, kNoAgent);
+}
+
+TEST(DeriveVelocity, MatchesTheDefinition) {
+  std::mt19937 g(35);
+  for (int i = 0; i < 200000; ++i) {
+    const auto v = static_cast<int16_t>(static_cast<int>(g() % 65536) - 32768);
+    const int64_t d = static_cast<int64_t>(g() % 131071) - 65535;
+    const auto ticks = static_cast<uint32_t>(i % 3 == 0 ? g() : 1 + g() % 64);
+    const auto rate = static_cast<uint16_t>(i % 5 == 0 ? 1 + g() % 65535 : 1 + g() % 1000);
+    ASSERT_EQ(derive_velocity(v, static_cast<int32_t>(d), ticks, rate),
+              derived_ref(v, d, ticks, rate))
+        << v << " " << d << " " << ticks << " " << rate;
+  }
+  // 60 Hz, 2 ticks: a = 60² / (60² + 60²) = 1/2 and m = 15 · d.
+  EXPECT_EQ(derive_velocity(0, 3, 2, 60), 23);  // 45 / 2 = 22.5: halves away from zero
+  EXPECT_EQ(derive_velocity(0, -3, 2, 60), -23);
+  EXPECT_EQ(derive_velocity(1, 0, 2, 60), 0);                 // −0.5 → −1: settles at zero
+  EXPECT_EQ(derive_velocity(65, 4, 2, 60), 62);               // (60 − 65) / 2 = −2.5 → −3
+  EXPECT_EQ(derive_velocity(-7, 0, 0, 60), -7);               // no time: the baseline's
+  EXPECT_EQ(derive_velocity(0, 5, 4, 60), 30);                // m = 38 (37.5 up), a = 4/5: 30.4
+  EXPECT_EQ(derive_velocity(32767, 65535, 1, 60000), 32767);  // clamped
+  EXPECT_EQ(derive_velocity(-32768, -65535, 1, 60000), -32768);
+  EXPECT_EQ(derive_velocity(0, 1 << 30, 1, 60), derive_velocity(0, 65535, 1, 60));
 }
 
 TEST(Snapshot, PartsTileTheIdSpaceAndRespectTheSize) {
@@ -231,7 +508,7 @@ TEST(Snapshot, MoreThan255PartsWorthGoesIntoAnOversizedLastPart) {
   ASSERT_EQ(enc.parts.size(), 255u);
   for (size_t i = 0; i + 1 < enc.parts.size(); ++i) EXPECT_LE(enc.parts[i].size(), 100u);
   EXPECT_GT(enc.parts.back().size(), 100u);
-  EXPECT_EQ(decode_all(kQ, nullptr, t, enc, SIZE_MAX).agents, t.agents);
+  EXPECT_EQ(decode_all(kQ, nullptr, enc, SIZE_MAX).agents, t.agents);
 }
 
 TEST(Snapshot, EncodingIsAPureFunctionOfItsInputs) {
@@ -241,6 +518,8 @@ TEST(Snapshot, EncodingIsAPureFunctionOfItsInputs) {
   const auto a = encode_snapshot(kQ, &base, target, 99);
   const auto b = encode_snapshot(kQ, &base, target, 99);
   EXPECT_EQ(a.parts, b.parts);
+  ASSERT_TRUE(a.view && b.view);
+  EXPECT_EQ(a.view->agents, b.view->agents);
 }
 
 TEST(Snapshot, BaselineMismatchIsNoBaseline) {
@@ -304,7 +583,7 @@ TEST(Snapshot, TruncatedAndCorruptedPartsAreDropped) {
       bad[at] ^= static_cast<uint8_t>(1u << r.uniform(0, 7));
       ++flips;
       auto d = decode_part(kQ, &base, bad);  // must not crash; most flips are detected
-      if (!d || d->agents != in_range(target, d->header.id_lo, d->header.id_hi)) ++detected;
+      if (!d || d->agents != in_range(*enc.view, d->header.id_lo, d->header.id_hi)) ++detected;
       auto extra = part;
       extra.push_back(static_cast<uint8_t>(r.uniform(0, 255)));
       EXPECT_FALSE(decode_part(kQ, &base, extra).has_value());

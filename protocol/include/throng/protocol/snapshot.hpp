@@ -32,9 +32,9 @@ inline constexpr uint16_t kHeadingSteps = 1u << kHeadingBits;
 enum class WireKind : uint8_t { Virtual = 0, Tracked = 1, Remote = 2 };
 
 // Agent flags (bit values).
-inline constexpr uint8_t kFlagLeader = 1u << 0;      // leads a group
-inline constexpr uint8_t kFlagPlayer = 1u << 1;      // steered by a connected player
-inline constexpr uint8_t kFlagHeadingFree = 1u << 2; // heading is its own, not the velocity's
+inline constexpr uint8_t kFlagLeader = 1u << 0;       // leads a group
+inline constexpr uint8_t kFlagPlayer = 1u << 1;       // steered by a connected player
+inline constexpr uint8_t kFlagHeadingFree = 1u << 2;  // heading is its own, not the velocity's
 
 // One agent, quantized. 20 bytes (18 used, padded to 4-byte alignment), so a 10k-agent View
 // is 200 kB.
@@ -66,8 +66,8 @@ struct Quantization {
   // has no heading of its own (heading_rad NaN), the heading is heading_of(vx, vy), or
   // fallback_heading when the quantized velocity is zero.
   [[nodiscard]] AgentState quantize(uint32_t id, float x, float y, float vx, float vy,
-                                    float heading_rad, WireKind kind, uint8_t team,
-                                    uint8_t flags, uint16_t fallback_heading = 0) const;
+                                    float heading_rad, WireKind kind, uint8_t team, uint8_t flags,
+                                    uint16_t fallback_heading = 0) const;
   [[nodiscard]] float x_of(const AgentState& a) const;  // m
   [[nodiscard]] float y_of(const AgentState& a) const;
   [[nodiscard]] static float vx_of(const AgentState& a);  // m/s
@@ -84,22 +84,43 @@ uint16_t heading_of(int16_t vx, int16_t vy);
 // integer arithmetic, clamped to the 16-bit range.
 uint16_t predict_position(uint16_t p, int16_t v, uint32_t ticks, uint16_t tick_rate);
 
+// Velocity of a kept (delta-coded, not held) agent: not sent, but derived from what encoder
+// and decoder both know (SPEC.md §5.4): the baseline's velocity `v_base` moved towards the
+// measured one (displacement_cm over `ticks`) by the gain a = (Δt/τ)² / (1 + (Δt/τ)²), Δt =
+// ticks / tick_rate, τ = 1/kVelocityFilterHz s: 1/2 for one 30 Hz snapshot at 60 Hz, 4/5 for
+// two, 16/17 for four. Exact integer arithmetic; clamped to the int16 range; v_base if ticks or
+// tick_rate is 0. displacement_cm beyond ±65535 counts as ±65535.
+inline constexpr int kVelocityFilterHz = 30;
+int16_t derive_velocity(int16_t v_base, int32_t displacement_cm, uint32_t ticks,
+                        uint16_t tick_rate);
+
 struct EncodeOptions {
   size_t max_part_bytes = 1100;  // part header included; the UDP header and tag come on top
+  // A kept agent without its own heading gets the heading of its derived velocity (one bit)
+  // unless it was given as moving (≥ 0.08 m/s) and that heading is more than this many steps
+  // (128: 45°) off the heading it was given; then it keeps the given heading (10 more bits).
+  // An encoder choice: decoders follow whatever the bits say. 0: headings exactly as given.
+  uint16_t heading_tolerance = 128;
 };
 
 struct EncodedSnapshot {
   uint32_t tick = 0;
-  uint32_t baseline_tick = kNoTick;          // kNoTick: full snapshot
-  std::vector<std::vector<uint8_t>> parts;   // each ≤ max_part_bytes, at least one
-  size_t agents = 0;                         // agents in the target
-  size_t payload_bits = 0;                   // coded agent bits, part headers excluded
-  [[nodiscard]] size_t bytes() const;        // all parts, headers included
+  uint32_t baseline_tick = kNoTick;         // kNoTick: full snapshot
+  std::vector<std::vector<uint8_t>> parts;  // each ≤ max_part_bytes, at least one
+  size_t agents = 0;                        // agents in the target
+  size_t payload_bits = 0;                  // coded agent bits, part headers excluded
+  // The target as decoders reconstruct it: derived velocities and headings; store this, not
+  // the input target, as the client's future baseline.
+  ViewPtr view;
+  [[nodiscard]] size_t bytes() const;  // all parts, headers included
 };
 
 // `baseline` may be null (full snapshot). Both views must be sorted by id; the target's tick
-// must not precede the baseline's. `tick_time_us` (server wall clock at the tick, µs since the
-// Unix epoch) travels in every part header so receivers can measure snapshot age.
+// must not precede the baseline's. Adds (and full snapshots) carry the target's velocities as
+// given; kept agents carry derived ones (derive_velocity), so the decoded target is `view`, not
+// `target`: the baseline a client holds must be a decoded view (or an EncodedSnapshot::view).
+// `tick_time_us` (server wall clock at the tick, µs since the Unix epoch) travels in every part
+// header so receivers can measure snapshot age.
 EncodedSnapshot encode_snapshot(const Quantization& q, const View* baseline, const View& target,
                                 uint64_t tick_time_us, const EncodeOptions& options = {});
 
