@@ -8,7 +8,8 @@
 // against the *decoded* view (EncodedSnapshot::view) of the one `lag` snapshots before it (the
 // baseline a client on loopback, lag 1, or a slower one acked); the chain starts with full
 // snapshots and is measured from snapshot kFirstMeasured on (the steady state of a client that
-// joined 1 s earlier).
+// joined 1 s earlier). The recording is quantized from the simulation's own velocities, which
+// the quality counters compare against.
 //
 //   BM_Delta/lag   delta encoding; counters bits_per_moving_agent (coded bits / agents faster
 //                  than 0.1 m/s), bits_per_agent, bytes_per_snapshot, parts_per_snapshot, and
@@ -20,6 +21,7 @@
 //   BM_Full        no baseline; bits_per_agent; quality of the exact velocities for comparison
 //   BM_DecodeDelta/lag, BM_DecodeFull   decoding every part and assembling (checked against
 //                  EncodedSnapshot::view once per snapshot)
+//   BM_LineagesMerge   how soon two clients that joined at different times hold equal views
 // Time per iteration = one snapshot. Target (issue 3): ≤ 4 bits per moving agent per snapshot.
 
 #include <benchmark/benchmark.h>
@@ -296,6 +298,34 @@ void BM_DecodeFull(benchmark::State& state) {
   decode_bench(state, 0);
 }
 
+// Two clients that joined kJoinGap snapshots apart (each starting from a full snapshot, then
+// deltas one snapshot back): their decoded views at the same tick differ only in the derived
+// velocities and headings, and only until the filter has forgotten the start. A server can
+// share one encoding between them (same baseline, same bytes) only once their views are equal.
+// Counters: snapshots_until_equal after the second joined (0: never within the recording),
+// differing_agents_first (at the second's first delta).
+constexpr size_t kJoinGap = 5;
+void BM_LineagesMerge(benchmark::State& state) {
+  const Recording& r = recording();
+  const Chain& a = chain(1, protocol::EncodeOptions{}.heading_tolerance);
+  std::vector<protocol::ViewPtr> b(r.views.size());
+  b[kJoinGap] = protocol::encode_snapshot(r.q, nullptr, r.views[kJoinGap], 0).view;
+  size_t until = 0, first = 0;
+  for (size_t i = kJoinGap + 1; i < r.views.size(); ++i) {
+    b[i] = protocol::encode_snapshot(r.q, b[i - 1].get(), r.views[i], 0).view;
+    size_t differ = 0;
+    for (size_t k = 0; k < b[i]->agents.size(); ++k) {
+      differ += b[i]->agents[k] == a.views[i]->agents[k] ? 0 : 1;
+    }
+    if (i == kJoinGap + 1) first = differ;
+    if (differ == 0 && until == 0) until = i - kJoinGap;
+  }
+  for (auto _ : state) {
+  }
+  state.counters["snapshots_until_equal"] = static_cast<double>(until);
+  state.counters["differing_agents_first"] = static_cast<double>(first);
+}
+
 // Iterations are multiples of the measured snapshots, so every snapshot counts the same.
 constexpr int64_t kCycle = static_cast<int64_t>(kSnapshots - kFirstMeasured);
 BENCHMARK(BM_Delta)->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(10 * kCycle);
@@ -316,6 +346,7 @@ BENCHMARK(BM_DecodeDelta)
     ->Unit(benchmark::kMicrosecond)
     ->Iterations(10 * kCycle);
 BENCHMARK(BM_DecodeFull)->Unit(benchmark::kMicrosecond)->Iterations(4 * kCycle);
+BENCHMARK(BM_LineagesMerge)->Iterations(1);
 
 }  // namespace
 
