@@ -21,7 +21,8 @@
 //   BM_Full        no baseline; bits_per_agent; quality of the exact velocities for comparison
 //   BM_DecodeDelta/lag, BM_DecodeFull   decoding every part and assembling (checked against
 //                  EncodedSnapshot::view once per snapshot)
-//   BM_LineagesMerge   how soon two clients that joined at different times hold equal views
+//   lineage_*      (on BM_Delta/1) how soon two clients that joined at different times hold
+//                  equal views
 // Time per iteration = one snapshot. Target (issue 3): ≤ 4 bits per moving agent per snapshot.
 
 #include <benchmark/benchmark.h>
@@ -227,6 +228,11 @@ void encode_bench(benchmark::State& state, size_t lag, uint16_t heading_toleranc
   o.heading_tolerance = heading_tolerance;
   size_t i = kFirstMeasured, snapshots = 0, bits = 0, bytes = 0, parts = 0, agents = 0;
   size_t moving = 0;
+  // One untimed round first: the allocator's and caches' warm-up is not the codec's cost.
+  for (size_t w = kFirstMeasured; w < r.views.size(); ++w) {
+    benchmark::DoNotOptimize(protocol::encode_snapshot(
+        r.q, lag == 0 ? nullptr : c.views[w - lag].get(), r.views[w], 0, o));
+  }
   for (auto _ : state) {
     const View* base = lag == 0 ? nullptr : c.views[i - lag].get();
     auto enc = protocol::encode_snapshot(r.q, base, r.views[i], 0, o);
@@ -249,9 +255,36 @@ void encode_bench(benchmark::State& state, size_t lag, uint16_t heading_toleranc
   }
 }
 
+// Two clients that joined kJoinGap snapshots apart (each starting from a full snapshot, then
+// deltas one snapshot back): their decoded views at the same tick differ only in the derived
+// velocities and headings, and only until the filter has forgotten the start. A server can
+// share one encoding between them (same baseline, same bytes) only once their views are equal.
+// Counters (on BM_Delta/1: the CSV reporter wants every counter in its first run):
+// lineage_snapshots_until_equal after the second joined (0: not within the recording),
+// lineage_differing_agents_first (at the second's first delta).
+constexpr size_t kJoinGap = 5;
+void report_lineages(benchmark::State& state) {
+  const Recording& r = recording();
+  const Chain& a = chain(1, protocol::EncodeOptions{}.heading_tolerance);
+  protocol::ViewPtr b = protocol::encode_snapshot(r.q, nullptr, r.views[kJoinGap], 0).view;
+  size_t until = 0, first = 0;
+  for (size_t i = kJoinGap + 1; i < r.views.size() && until == 0; ++i) {
+    b = protocol::encode_snapshot(r.q, b.get(), r.views[i], 0).view;
+    size_t differ = 0;
+    for (size_t k = 0; k < b->agents.size(); ++k) {
+      differ += b->agents[k] == a.views[i]->agents[k] ? 0 : 1;
+    }
+    if (i == kJoinGap + 1) first = differ;
+    if (differ == 0) until = i - kJoinGap;
+  }
+  state.counters["lineage_snapshots_until_equal"] = static_cast<double>(until);
+  state.counters["lineage_differing_agents_first"] = static_cast<double>(first);
+}
+
 void BM_Delta(benchmark::State& state) {
   encode_bench(state, static_cast<size_t>(state.range(0)),
                protocol::EncodeOptions{}.heading_tolerance);
+  if (state.range(0) == 1) report_lineages(state);
 }
 void BM_DeltaHeadingTolerance(benchmark::State& state) {
   encode_bench(state, 1, static_cast<uint16_t>(state.range(0)));
@@ -298,34 +331,6 @@ void BM_DecodeFull(benchmark::State& state) {
   decode_bench(state, 0);
 }
 
-// Two clients that joined kJoinGap snapshots apart (each starting from a full snapshot, then
-// deltas one snapshot back): their decoded views at the same tick differ only in the derived
-// velocities and headings, and only until the filter has forgotten the start. A server can
-// share one encoding between them (same baseline, same bytes) only once their views are equal.
-// Counters: snapshots_until_equal after the second joined (0: never within the recording),
-// differing_agents_first (at the second's first delta).
-constexpr size_t kJoinGap = 5;
-void BM_LineagesMerge(benchmark::State& state) {
-  const Recording& r = recording();
-  const Chain& a = chain(1, protocol::EncodeOptions{}.heading_tolerance);
-  std::vector<protocol::ViewPtr> b(r.views.size());
-  b[kJoinGap] = protocol::encode_snapshot(r.q, nullptr, r.views[kJoinGap], 0).view;
-  size_t until = 0, first = 0;
-  for (size_t i = kJoinGap + 1; i < r.views.size(); ++i) {
-    b[i] = protocol::encode_snapshot(r.q, b[i - 1].get(), r.views[i], 0).view;
-    size_t differ = 0;
-    for (size_t k = 0; k < b[i]->agents.size(); ++k) {
-      differ += b[i]->agents[k] == a.views[i]->agents[k] ? 0 : 1;
-    }
-    if (i == kJoinGap + 1) first = differ;
-    if (differ == 0 && until == 0) until = i - kJoinGap;
-  }
-  for (auto _ : state) {
-  }
-  state.counters["snapshots_until_equal"] = static_cast<double>(until);
-  state.counters["differing_agents_first"] = static_cast<double>(first);
-}
-
 // Iterations are multiples of the measured snapshots, so every snapshot counts the same.
 constexpr int64_t kCycle = static_cast<int64_t>(kSnapshots - kFirstMeasured);
 BENCHMARK(BM_Delta)->Arg(1)->Arg(2)->Arg(4)->Unit(benchmark::kMicrosecond)->Iterations(10 * kCycle);
@@ -346,7 +351,6 @@ BENCHMARK(BM_DecodeDelta)
     ->Unit(benchmark::kMicrosecond)
     ->Iterations(10 * kCycle);
 BENCHMARK(BM_DecodeFull)->Unit(benchmark::kMicrosecond)->Iterations(4 * kCycle);
-BENCHMARK(BM_LineagesMerge)->Iterations(1);
 
 }  // namespace
 
