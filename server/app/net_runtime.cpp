@@ -49,10 +49,23 @@ sim::Result<std::unique_ptr<Net>> start_net(sim::World& world, const NetOptions&
 std::string net_status(const net::Counters& now, const net::Counters& before, double seconds) {
   const double s = seconds > 0 ? seconds : 1.0;
   const double kbps = static_cast<double>(now.bytes_out - before.bytes_out) * 8.0 / 1000.0 / s;
-  std::string text =
-      fmt::format("clients {} (streaming {}) | out {:.1f} kbit/s | encodes {}, cache hits {}",
-                  now.clients, now.streaming, kbps, now.encodes - before.encodes,
-                  now.encode_cache_hits - before.encode_cache_hits);
+  const uint64_t ticks = now.snapshot_ticks - before.snapshot_ticks;
+  const double per_tick_ms =
+      ticks > 0 ? (now.snapshot_tick_ms - before.snapshot_tick_ms) / static_cast<double>(ticks)
+                : 0.0;
+  std::string text = fmt::format(
+      "clients {} (streaming {}) | out {:.1f} kbit/s | encodes {}, cache hits {} | net {:.2f} "
+      "ms/snapshot",
+      now.clients, now.streaming, kbps, now.encodes - before.encodes,
+      now.encode_cache_hits - before.encode_cache_hits, per_tick_ms);
+  const uint64_t views = now.per_client_views - before.per_client_views;
+  const uint64_t skips = now.budget_skips - before.budget_skips;
+  const uint64_t fulls = now.full_snapshots - before.full_snapshots;
+  const uint64_t deferred = now.views_deferred - before.views_deferred;
+  if (views + skips + fulls + deferred > 0) {
+    text += fmt::format(" | full {}, own views {} (deferred {}), budget skips {}", fulls, views,
+                        deferred, skips);
+  }
   std::string drops;
   for (size_t i = 0; i < now.drops.size(); ++i) {
     if (now.drops[i] == 0) continue;

@@ -37,7 +37,8 @@ struct Net {
 // Binds and starts; the error names the address and the reason.
 sim::Result<std::unique_ptr<Net>> start_net(sim::World& world, const NetOptions& options);
 
-// "clients 3 (streaming 3) | out 1234.5 kbit/s | encodes 30, cache hits 60 | drops bad_mac 2"
+// "clients 3 (streaming 3) | out 1234.5 kbit/s | encodes 30, cache hits 60 | net 0.42 ms/snapshot
+// | drops bad_mac 2"
 // over the interval between two counter readings `seconds` apart.
 std::string net_status(const net::Counters& now, const net::Counters& before, double seconds);
 

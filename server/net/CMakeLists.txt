@@ -1,6 +1,7 @@
 # throng_net: the server's network layer (Boost.Asio) and the bridge between the simulator and
 # the wire. Linux only: datagrams go out with sendmmsg and come in with recvmmsg.
 add_library(throng_net
+  src/baselines.cpp
   src/connection.cpp
   src/control.cpp
   src/datagram_batch.cpp

@@ -506,6 +506,33 @@ private:
   std::thread thread_;
 };
 
+// What a decoder must reproduce exactly: ids, positions, kind, team, flags. Velocities and
+// headings of delta-coded agents are derived by encoder and decoder alike (SPEC.md §5.4), so
+// they follow the truth within a filter's lag, not exactly. Returns "" when `decoded` matches
+// `truth` that way (velocities within `max_velocity_error` m/s), else what differs.
+inline std::string compare_views(const protocol::View& decoded, const protocol::View& truth,
+                                 float max_velocity_error) {
+  if (decoded.agents.size() != truth.agents.size()) {
+    return std::to_string(decoded.agents.size()) + " agents, not " +
+           std::to_string(truth.agents.size());
+  }
+  for (size_t i = 0; i < truth.agents.size(); ++i) {
+    const auto& a = decoded.agents[i];
+    const auto& b = truth.agents[i];
+    if (a.id != b.id || a.x != b.x || a.y != b.y || a.kind != b.kind || a.team != b.team ||
+        a.flags != b.flags) {
+      return "agent " + std::to_string(b.id) + " differs (id, position, kind, team or flags)";
+    }
+    const float dv =
+        std::hypot(protocol::Quantization::vx_of(a) - protocol::Quantization::vx_of(b),
+                   protocol::Quantization::vy_of(a) - protocol::Quantization::vy_of(b));
+    if (dv > max_velocity_error) {
+      return "agent " + std::to_string(b.id) + " velocity off by " + std::to_string(dv) + " m/s";
+    }
+  }
+  return {};
+}
+
 inline uint64_t drops(const net::Counters& c, protocol::Drop d) {
   return c.drops[static_cast<size_t>(d)];
 }

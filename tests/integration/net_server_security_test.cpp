@@ -76,15 +76,17 @@ TEST_F(NetSecurityTest, GoodClientCompletesHandshakeAndDecodesWhatWasPublished) 
   EXPECT_EQ(r.welcome->scene.name, "net test");
   EXPECT_GT(r.welcome->token_expiry_unix_ms, now_us() / 1000);
   ASSERT_TRUE(c.handshake());
-  // Every complete snapshot decodes to exactly the view published at its tick, most of them
-  // as deltas against a baseline the client acknowledged.
+  // Every complete snapshot decodes to the view published at its tick (positions exactly),
+  // most of them as deltas against a baseline the client acknowledged.
   int matched = 0;
   const auto until = Clock::now() + 10s;
   while (matched < 30 && Clock::now() < until) {
     if (!c.pump(100ms)) continue;
     const auto published = publisher_->view_at(c.latest->tick);
     ASSERT_TRUE(published) << "tick " << c.latest->tick;
-    ASSERT_EQ(c.latest->agents, published->agents) << "tick " << c.latest->tick;
+    // The crowd walks circles at 0.75 m/s, turning 0.5 rad/s: the derived velocities lag
+    // behind by a few centimetres per second.
+    ASSERT_EQ(compare_views(*c.latest, *published, 0.25f), "") << "tick " << c.latest->tick;
     EXPECT_EQ(c.latest->tick % 2, 0u) << "60 Hz ticks, 30 Hz snapshots";
     ++matched;
   }

@@ -389,10 +389,17 @@ BudgetRun run_on_budget(uint32_t budget_bps) {
 // What one shared delta snapshot of that crowd costs on the wire, in bits (the budgets below
 // are set relative to it, so the tests do not depend on the codec's exact efficiency).
 double delta_bits_per_snapshot() {
+  // Along a chain of decoded views, as a client holds them (derived velocities).
   const auto q = test_quantization();
-  const auto a = moving_crowd(q, 100, 1500), b = moving_crowd(q, 102, 1500);
-  const auto e = protocol::encode_snapshot(q, a.get(), *b, 0);
-  return static_cast<double>(e.bytes() + e.parts.size() * protocol::kSnapshotHeaderBytes) * 8.0;
+  protocol::ViewPtr base =
+      protocol::encode_snapshot(q, nullptr, *moving_crowd(q, 100, 1500), 0).view;
+  double bits = 0;
+  for (uint32_t t = 102; t <= 120; t += 2) {
+    const auto e = protocol::encode_snapshot(q, base.get(), *moving_crowd(q, t, 1500), 0);
+    bits = static_cast<double>(e.bytes() + e.parts.size() * protocol::kSnapshotHeaderBytes) * 8.0;
+    base = e.view;
+  }
+  return bits;
 }
 
 // A token bucket's bound: the rate over the window plus what the bucket holds at most.
@@ -432,7 +439,7 @@ namespace throng::test {
 namespace {
 
 // The real pipeline of throng-server (World → WorldBridge → Server) to a decoding client:
-// every snapshot it completes is exactly the view published at that tick.
+// every snapshot it completes is the view published at that tick (positions exactly).
 TEST(PipelineTest, ClientDecodesTheWorldExactly) {
   const auto scene = walking_scene(300);
   auto world = sim::World::create(scene, {1});
@@ -475,7 +482,9 @@ TEST(PipelineTest, ClientDecodesTheWorldExactly) {
       const std::lock_guard lock(mutex);
       p = published[c.latest->tick];
     }
-    if (!p || !(p->agents == c.latest->agents)) {
+    // Pedestrians change velocity quickly (they start, stop, avoid each other): the derived
+    // velocities may lag by up to about half a snapshot's change.
+    if (!p || !compare_views(*c.latest, *p, 0.5f).empty()) {
       if (wrong++ == 0) first_wrong = c.latest->tick;
     }
     ++matched;

@@ -16,9 +16,9 @@ struct AtomicCounters {
   std::atomic<uint64_t> datagrams_in{0}, datagrams_out{0}, bytes_in{0}, bytes_out{0};
   std::atomic<uint64_t> send_drops{0}, slow_disconnects{0};
   std::atomic<uint64_t> encodes{0}, encode_cache_hits{0}, full_snapshots{0};
-  std::atomic<uint64_t> encode_ns{0};
+  std::atomic<uint64_t> encode_ns{0}, snapshot_tick_ns{0};
   std::atomic<uint64_t> snapshot_ticks{0}, frames_coalesced{0}, budget_skips{0};
-  std::atomic<uint64_t> per_client_views{0};
+  std::atomic<uint64_t> per_client_views{0}, views_deferred{0};
   std::array<std::atomic<uint64_t>, protocol::kDropCount> drops{};
 
   static void add(std::atomic<uint64_t>& c, uint64_t n = 1) {
@@ -44,10 +44,12 @@ struct AtomicCounters {
     c.encode_cache_hits = encode_cache_hits.load(r);
     c.full_snapshots = full_snapshots.load(r);
     c.encode_ms = static_cast<double>(encode_ns.load(r)) * 1e-6;
+    c.snapshot_tick_ms = static_cast<double>(snapshot_tick_ns.load(r)) * 1e-6;
     c.snapshot_ticks = snapshot_ticks.load(r);
     c.frames_coalesced = frames_coalesced.load(r);
     c.budget_skips = budget_skips.load(r);
     c.per_client_views = per_client_views.load(r);
+    c.views_deferred = views_deferred.load(r);
     for (size_t i = 0; i < drops.size(); ++i) c.drops[i] = drops[i].load(r);
     return c;
   }

@@ -75,9 +75,23 @@ struct Server::Impl final : detail::ConnectionOwner {
   void on_client_update(detail::Session& s, std::span<const uint8_t> data);
   void drop(protocol::Drop reason) { counters.drop(reason); }
 
-  // ---- snapshots.cpp ----
+  // ---- snapshots.cpp, baselines.cpp ----
   void on_frame();
-  void send_snapshot(detail::Session& s, const Frame& frame, detail::DatagramBatch& batch);
+  // False when the client's view of its own had to wait for the next frame.
+  bool send_snapshot(detail::Session& s, const Frame& frame, detail::DatagramBatch& batch);
+  struct SharedDecision {
+    enum class Kind : uint8_t { Send, Wait, Own } kind = Kind::Own;
+    detail::EncodedPtr enc;  // Send: what to send
+  };
+  SharedDecision shared_decision(detail::Session& s, const Frame& frame,
+                                 const detail::SentSnapshot* base, double budget,
+                                 double per_snapshot);
+  void transmit(detail::Session& s, const protocol::EncodedSnapshot& enc,
+                const detail::SentSnapshot* base, const Frame& frame, bool shared,
+                detail::DatagramBatch& batch);
+  void count_baselines();
+  void learn_usual_cost(const Frame& frame);
+  [[nodiscard]] const detail::SentSnapshot* choose_baseline(const detail::Session& s) const;
 
   // ---- state ----
   ServerConfig config;
@@ -104,10 +118,18 @@ struct Server::Impl final : detail::ConnectionOwner {
   std::unordered_set<std::shared_ptr<detail::Connection>> connections;
   std::unordered_map<uint32_t, std::unique_ptr<detail::Session>> sessions;
   detail::EncodeCache cache;
+  std::vector<std::pair<const void*, uint32_t>> popularity;  // this frame: (view, clients)
+  std::vector<detail::Session*> order;                       // this frame's streaming sessions
+  size_t first_in_line = 0;  // where the next frame starts (round robin for own views)
+  double own_views_ms = 0;   // spent on views of their own this frame
+  double shared_delta_bits_per_agent = 0;   // usual cost of a shared delta (EWMA)
+  uint32_t frames_since_usual = 1'000'000;  // since the last sample of it
+  protocol::ViewPtr prev_frame_view;        // for reference encodes
   detail::Clock::time_point next_stats{};
   bool stopping = false;
   bool accepting = false;
   uint32_t last_tick = 0;             // newest frame's tick (for events)
+  uint32_t frame_ticks = 1;           // ticks between the last two frames sent
   std::vector<uint8_t> recv_storage;  // receive buffers for recvmmsg
 
   // Hand-off from the simulation thread.

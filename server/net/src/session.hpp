@@ -34,10 +34,11 @@ enum class UdpState : uint8_t {
 struct SentSnapshot {
   uint16_t seq = 0;
   uint32_t tick = 0;
-  protocol::ViewPtr view;  // exactly what the client decodes (the shared view or its own)
-  bool shared = false;     // view is the frame's shared view (its encodings are cached)
+  protocol::ViewPtr view;  // exactly what the client decodes (EncodedSnapshot::view)
+  bool shared = false;     // coded from the frame's shared view, so other clients may share it
   Clock::time_point sent{};
   bool acked = false;
+  bool full = false;  // sent without a baseline
 };
 
 struct Session {
@@ -65,10 +66,12 @@ struct Session {
   uint32_t leader = protocol::kNoAgent;
   Interest interest;
   TokenBucket bucket;
-  // Recent coded bits per agent of the shared view, and per fresh agent of its own views:
-  // what the budget decisions estimate with (0: no sample yet).
-  double bits_per_agent = 0;
+  // Recent coded bits per fresh agent of its own views (0: no sample yet).
   double bits_per_fresh = 0;
+
+  // The last baseline used (-1: none yet). The client keeps the snapshots from it on, so
+  // baselines never go back; the ring holds nothing older.
+  int32_t last_baseline_seq = -1;
 
   [[nodiscard]] const SentSnapshot* newest_acked() const {
     for (auto it = ring.rbegin(); it != ring.rend(); ++it) {

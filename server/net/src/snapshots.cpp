@@ -1,15 +1,19 @@
-// Snapshots out: on each snapshot tick, for every streaming client, pick the baseline (the
-// newest snapshot it acknowledged that is still in its ring, else none: a full snapshot) and
-// the target (the shared view of the whole world, or a view of its own when it sent a
-// viewport or its budget is short, see interest.hpp), encode through the frame's cache, and
-// queue each part as the client's header + the shared part bytes for one sendmmsg batch.
+// Snapshots out. On each snapshot tick, for every streaming client: pick its baseline
+// (baselines.cpp), decide what it gets, encode through the frame's cache, and queue each part
+// as the client's header + the shared part bytes for one sendmmsg batch.
 //
-// "Short" means the shared view would not fit even at half the snapshot rate. A client a
-// little over its budget skips snapshots instead (its bucket refills) and keeps getting the
-// shared bytes: a view of its own is an encoding of its own, and a crowd slightly too big for
-// everyone's budget would otherwise cost one encode per client.
+// What a client gets:
+//  - the shared view of the whole world, when it has no viewport and its budget affords it
+//    at half the snapshot rate or more. A little over budget, it skips snapshots while its
+//    bucket refills and keeps the shared bytes, since a view of its own is an encoding of
+//    its own: a crowd slightly too big for everyone's budget would otherwise cost one encode
+//    per client;
+//  - otherwise a view of its own (interest.hpp): viewport, or a budget that is really short.
+//    Those cost an encode each, so a frame spends at most kOwnViewsMsPerFrame on them; the
+//    clients left over wait for the next frame, and are served first then.
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 
 #include "server_impl.hpp"
@@ -21,18 +25,22 @@ using detail::Clock;
 
 namespace {
 
-// First guesses of coded bits per agent, until a client's own encodes say better: a delta
-// of a walking agent (the codec's target is ≤ 4 bits) and an agent sent fresh (delta or full).
-constexpr double kGuessBitsPerAgent = 8.0;
+// First guess of coded bits per fresh agent in a view of its own, until the client's own
+// encodes say better (a delta or a full agent).
 constexpr double kGuessBitsPerFresh = 48.0;
+// A client on views of its own tries the way back every this many frames.
+constexpr uint32_t kProbeEvery = 15;
+constexpr double kDebtSeconds = 2.0;
 constexpr double kEstimateGain = 0.25;  // EWMA weight of the newest sample
 // A client's own view is filled to this fraction of the bits it may spend, since the
 // estimate is an average and held agents cost a little too.
 constexpr double kFillFraction = 0.9;
-// A client without a viewport keeps the shared view while it can afford it at this fraction
-// of the snapshot rate or more (15 Hz at 30 Hz: still two snapshots per 100 ms interpolation
-// delay); beyond that its budget is short and it gets a view of its own.
+// The shared view is kept while affordable at this fraction of the snapshot rate or more
+// (15 Hz at 30 Hz: still two snapshots per 100 ms of interpolation delay).
 constexpr double kMinSharedRate = 0.5;
+constexpr double kRateMargin = 0.97;  // picks slightly fewer frames than affordable
+// Network-thread time per frame for views of their own (a third of a 30 Hz frame).
+constexpr double kOwnViewsMsPerFrame = 10.0;
 
 double ewma(double old, double sample) {
   return old <= 0 ? sample : old + kEstimateGain * (sample - old);
@@ -42,6 +50,19 @@ double ewma(double old, double sample) {
 size_t wire_bytes(const protocol::EncodedSnapshot& e, bool sealed) {
   const size_t per_part = protocol::kSnapshotHeaderBytes + (sealed ? protocol::kAeadTagBytes : 0);
   return e.bytes() + e.parts.size() * per_part;
+}
+
+// How long a full snapshot may take to be acknowledged before another is sent: a
+// retransmission timeout in the manner of RFC 6298 (srtt + 4 rttvar), at least a frame or
+// two, at most half a second.
+Clock::duration full_wait(const detail::Session& s) {
+  const double ms = s.rtt.any() ? s.rtt.srtt_ms() + 4.0 * s.rtt.rttvar_ms() : 250.0;
+  return std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double, std::milli>(std::clamp(ms, 50.0, 500.0)));
+}
+
+double ms_since(Clock::time_point t0) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
 
 }  // namespace
@@ -56,85 +77,169 @@ void Server::Impl::on_frame() {
     frame_slot.reset();
   }
   if (stopping || !frame.view) return;
+  const auto t0 = Clock::now();
+  frame_ticks = frame.tick > last_tick ? frame.tick - last_tick : ticks_per_snapshot;
   last_tick = frame.tick;
   detail::AtomicCounters::add(counters.snapshot_ticks);
   cache.clear();
-  detail::DatagramBatch batch(udp.native_handle(), counters);
+  count_baselines();
+  order.clear();
   for (auto& [id, s] : sessions) {
-    if (s->state == detail::UdpState::Streaming) send_snapshot(*s, frame, batch);
+    if (s->state == detail::UdpState::Streaming) order.push_back(s.get());
   }
+  own_views_ms = 0;
+  detail::DatagramBatch batch(udp.native_handle(), counters);
+  // Round robin: start where the last frame ran out of time for views of their own.
+  const size_t n = order.size();
+  const size_t start = n > 0 ? first_in_line % n : 0;
+  std::optional<size_t> first_deferred;
+  for (size_t k = 0; k < n; ++k) {
+    const size_t i = (start + k) % n;
+    if (!send_snapshot(*order[i], frame, batch) && !first_deferred) first_deferred = i;
+  }
+  first_in_line = first_deferred.value_or(start);
   batch.flush();
+  learn_usual_cost(frame);
   cache.clear();  // the encodings die with the frame; the views live on in the rings
+  const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
+  detail::AtomicCounters::add(counters.snapshot_tick_ns, static_cast<uint64_t>(ns));
 }
 
-void Server::Impl::send_snapshot(detail::Session& s, const Frame& frame,
+// The usual cost of a shared delta, per agent, over one frame: learnt from the clients on
+// the shared baselines for free, or, when none gave a sample lately, from a reference encode
+// of the last frame against this one (what a client in step would be sent).
+void Server::Impl::learn_usual_cost(const Frame& frame) {
+  // After the clients: only if none of them was a sample lately.
+  ++frames_since_usual;
+  if (frames_since_usual >= kProbeEvery && prev_frame_view) {
+    const auto e =
+        protocol::encode_snapshot(quant, prev_frame_view.get(), *frame.view, frame.tick_time_us);
+    detail::AtomicCounters::add(counters.encodes);  // it is an encode, and costs like one
+    if (e.agents > 0) {
+      shared_delta_bits_per_agent =
+          ewma(shared_delta_bits_per_agent,
+               static_cast<double>(e.payload_bits) / static_cast<double>(e.agents));
+    }
+    frames_since_usual = 0;
+  }
+  prev_frame_view = frame.view;
+}
+
+// Whether a client without a viewport gets the shared view now (Send, with its encoding),
+// waits for its bucket (Wait), or has a budget too short for it and gets a view of its own
+// (Own).
+Server::Impl::SharedDecision Server::Impl::shared_decision(detail::Session& s, const Frame& frame,
+                                                           const detail::SentSnapshot* base,
+                                                           double budget, double per_snapshot) {
+  using K = SharedDecision::Kind;
+  const protocol::View* base_view = base ? base->view.get() : nullptr;
+  const auto cost_of = [&](const detail::EncodedPtr& e) {
+    return static_cast<double>(wire_bytes(*e, config.encrypt) * 8);
+  };
+  // Short: the shared deltas' usual cost exceeds what the budget pays at half the rate.
+  const double usual = static_cast<double>(frame.view->agents.size()) * shared_delta_bits_per_agent;
+  if (usual > per_snapshot / kMinSharedRate) return {K::Own, nullptr};
+  // One-off costs (a first full snapshot, the way back from views of its own) may borrow
+  // this much budget and be paid back by skipping: cheaper than building the crowd up
+  // piecemeal, and it puts the client on the shared baselines.
+  const double debt_limit = kDebtSeconds * config.budget_bps;
+  if (!base) {
+    auto full = cache.get(nullptr, *frame.view, frame.tick_time_us);  // shared by newcomers
+    if (cost_of(full) > debt_limit) return {K::Own, nullptr};
+    return {K::Send, std::move(full)};
+  }
+  if (!base->shared) {
+    // Back from views of its own, now and then (the encoding is this client's alone).
+    const uint32_t index = frame.tick / ticks_per_snapshot;
+    if ((index + s.id) % kProbeEvery != 0) return {K::Own, nullptr};
+    auto back = cache.get(base_view, *frame.view, frame.tick_time_us);
+    if (cost_of(back) > debt_limit) return {K::Own, nullptr};
+    return {K::Send, std::move(back)};
+  }
+  // On the shared baselines: likely in the cache already (others acked the same baseline).
+  const auto enc = cache.get(base_view, *frame.view, frame.tick_time_us);
+  const double frames = std::max(
+      1.0, static_cast<double>(frame.tick - base->tick) / static_cast<double>(ticks_per_snapshot));
+  if (enc->agents > 0 && frames <= 1.0) {  // a delta over one frame: a sample
+    shared_delta_bits_per_agent =
+        ewma(shared_delta_bits_per_agent,
+             static_cast<double>(enc->payload_bits) / static_cast<double>(enc->agents));
+    frames_since_usual = 0;
+  }
+  const double cost = cost_of(enc);
+  // Affordable at a fraction r of the snapshot rate. Which frames the client takes follows
+  // from r and the frame index, so clients on the same baseline take the same frames and stay
+  // on the same baselines: one encode per baseline, not one per phase. The margin lets the
+  // bucket fill for the frames picked; a client that waited longer than 1/r is due anyway.
+  const double per_frame = usual > 0 ? usual : cost / frames;
+  const double r = per_frame <= per_snapshot ? 1.0 : per_snapshot / per_frame * kRateMargin;
+  const double index = frame.tick / ticks_per_snapshot;
+  const bool pick =
+      r >= 1.0 || std::floor((index + 1) * r) > std::floor(index * r) || frames >= 1.0 / r + 1.0;
+  if (!pick || cost > budget) return {K::Wait, nullptr};
+  return {K::Send, enc};
+}
+
+bool Server::Impl::send_snapshot(detail::Session& s, const Frame& frame,
                                  detail::DatagramBatch& batch) {
   const auto now = Clock::now();
   s.bucket.refill(now);
   const double budget = s.bucket.tokens();
   if (budget <= 0) {
     detail::AtomicCounters::add(counters.budget_skips);  // still paying for the last one
-    return;
+    return true;
   }
-  const detail::SentSnapshot* base = s.newest_acked();
+  const detail::SentSnapshot* base = choose_baseline(s);
   const protocol::View* base_view = base ? base->view.get() : nullptr;
+  if (!base && !s.ring.empty() && s.ring.back().full && now - s.ring.back().sent < full_wait(s)) {
+    return true;  // a full snapshot is on its way: another would only cost the same again
+  }
 
-  detail::EncodedPtr enc;
-  protocol::ViewPtr target;
-  bool shared = false;
   const double per_snapshot = static_cast<double>(config.budget_bps) / config.snapshot_rate;
-  // The budget is short when even the shared view, at a reduced rate, costs too much.
-  const double shared_limit = per_snapshot / kMinSharedRate;
   if (!s.viewport) {
-    double cost = 0;
-    if (!base || base->shared) {
-      // Likely in the cache already (other clients acked the same baseline): ask it.
-      enc = cache.get(base_view, *frame.view, frame.tick_time_us);
-      cost = static_cast<double>(wire_bytes(*enc, config.encrypt) * 8);
-    } else {
-      // The baseline is this client's own view: the encoding would be ours alone, so only
-      // make it if the estimate says it fits.
-      const double per_agent = s.bits_per_agent > 0 ? s.bits_per_agent : kGuessBitsPerAgent;
-      cost = static_cast<double>(frame.view->agents.size()) * per_agent;
-    }
-    if (cost <= budget) {
-      shared = true;
-      if (!enc) enc = cache.get(base_view, *frame.view, frame.tick_time_us);
-    } else if (cost <= shared_limit) {
-      // A little over: wait for the bucket rather than build a view of its own. Fewer
-      // snapshots, but the shared bytes, so the encoding cost stays per baseline.
+    const SharedDecision d = shared_decision(s, frame, base, budget, per_snapshot);
+    if (d.kind == SharedDecision::Kind::Wait) {
       detail::AtomicCounters::add(counters.budget_skips);
-      return;
+      return true;
     }
-  }
-  if (shared) {
-    target = frame.view;
-    if (enc->agents > 0) {
-      s.bits_per_agent = ewma(s.bits_per_agent, static_cast<double>(enc->payload_bits) /
-                                                    static_cast<double>(enc->agents));
-    }
-  } else {
-    const double allowed = std::min(budget, per_snapshot) * kFillFraction;
-    const double per_fresh = s.bits_per_fresh > 0 ? s.bits_per_fresh : kGuessBitsPerFresh;
-    detail::InterestRequest req;
-    req.frame = frame.view.get();
-    req.baseline = base_view;
-    req.viewport = s.viewport;
-    req.leader = s.leader;
-    req.max_fresh = static_cast<size_t>(std::max(0.0, std::floor(allowed / per_fresh)));
-    auto built = s.interest.build(quant, req);
-    target = std::move(built.view);
-    enc = cache.get(base_view, *target, frame.tick_time_us);
-    detail::AtomicCounters::add(counters.per_client_views);
-    if (built.fresh > 0) {
-      s.bits_per_fresh = ewma(s.bits_per_fresh, static_cast<double>(enc->payload_bits) /
-                                                    static_cast<double>(built.fresh));
+    if (d.kind == SharedDecision::Kind::Send) {
+      transmit(s, *d.enc, base, frame, true, batch);
+      return true;
     }
   }
 
+  // A view of its own.
+  if (own_views_ms >= kOwnViewsMsPerFrame) {
+    detail::AtomicCounters::add(counters.views_deferred);
+    return false;
+  }
+  const auto t0 = Clock::now();
+  const double allowed = std::min(budget, per_snapshot) * kFillFraction;
+  const double per_fresh = s.bits_per_fresh > 0 ? s.bits_per_fresh : kGuessBitsPerFresh;
+  detail::InterestRequest req;
+  req.frame = frame.view.get();
+  req.baseline = base_view;
+  req.viewport = s.viewport;
+  req.leader = s.leader;
+  req.max_fresh = static_cast<size_t>(std::max(0.0, std::floor(allowed / per_fresh)));
+  auto built = s.interest.build(quant, req);
+  const auto enc = cache.get(base_view, *built.view, frame.tick_time_us);
+  detail::AtomicCounters::add(counters.per_client_views);
+  if (built.fresh > 0) {
+    s.bits_per_fresh = ewma(s.bits_per_fresh, static_cast<double>(enc->payload_bits) /
+                                                  static_cast<double>(built.fresh));
+  }
+  transmit(s, *enc, base, frame, false, batch);
+  own_views_ms += ms_since(t0);
+  return true;
+}
+
+void Server::Impl::transmit(detail::Session& s, const protocol::EncodedSnapshot& enc,
+                            const detail::SentSnapshot* base, const Frame& frame, bool shared,
+                            detail::DatagramBatch& batch) {
   const uint16_t seq = s.next_seq++;
   size_t bytes = 0;
-  for (const auto& part : enc->parts) {
+  for (const auto& part : enc.parts) {
     protocol::SnapshotPacketHeader h;
     h.session_id = s.id;
     h.packet = s.next_packet++;
@@ -161,8 +266,17 @@ void Server::Impl::send_snapshot(detail::Session& s, const Frame& frame,
   }
   if (!base) detail::AtomicCounters::add(counters.full_snapshots);
   s.bucket.spend(static_cast<double>(bytes) * 8.0);
-
-  s.ring.push_back({seq, frame.tick, std::move(target), shared, now, false});
+  const bool full = base == nullptr;
+  if (base) {
+    // The client now lets go of everything older than this baseline; so do we.
+    s.last_baseline_seq = base->seq;
+    const uint16_t keep = base->seq;  // `base` points into the ring: copy before popping
+    while (!s.ring.empty() && s.ring.front().seq != keep) s.ring.pop_front();
+  }
+  // What the client will hold is what it decodes: the encoder's reconstruction (derived
+  // velocities and headings), not the target (SPEC.md §5.4). Clients sent the same encoding
+  // share it, and with it their next baseline.
+  s.ring.push_back({seq, frame.tick, enc.view, shared, Clock::now(), false, full});
   while (s.ring.size() > config.baseline_window) s.ring.pop_front();
 }
 

@@ -190,19 +190,6 @@ void Server::Impl::on_client_update(detail::Session& s, std::span<const uint8_t>
         s.rtt.sample(std::chrono::duration<double, std::milli>(now - e.sent).count());
       }
     }
-    // Baselines only move forward (the newest acked one is used), so snapshots older than
-    // the newest acked can never serve again: forget them. With acks flowing this keeps the
-    // ring at a few entries, which matters for clients with views of their own.
-    size_t newest = s.ring.size();
-    for (size_t i = s.ring.size(); i-- > 0;) {
-      if (s.ring[i].acked) {
-        newest = i;
-        break;
-      }
-    }
-    if (newest < s.ring.size()) {
-      s.ring.erase(s.ring.begin(), s.ring.begin() + static_cast<std::ptrdiff_t>(newest));
-    }
   }
   if (u->input) {
     if (s.role != protocol::Role::Player) {

@@ -70,10 +70,12 @@ struct Counters {
   uint64_t slow_disconnects = 0;  // TCP clients dropped for a full queue
   uint64_t encodes = 0, encode_cache_hits = 0, full_snapshots = 0;
   double encode_ms = 0;           // total time spent encoding snapshots
+  double snapshot_tick_ms = 0;    // network-thread time on snapshot ticks (encodes included)
   uint64_t snapshot_ticks = 0;    // frames that went out to the clients
   uint64_t frames_coalesced = 0;  // frames replaced by a newer one before the network took them
   uint64_t budget_skips = 0;      // client snapshots skipped: bandwidth budget in debt
   uint64_t per_client_views = 0;  // snapshots built per client (viewport or budget short)
+  uint64_t views_deferred = 0;    // of those, put off to a later frame (time per frame spent)
   std::array<uint64_t, protocol::kDropCount> drops{};
 };
 
