@@ -291,6 +291,58 @@ TEST(EncodeCacheTest, SpectatorsOnTheSameBaselineShareOneEncode) {
   for (const auto& c : clients) EXPECT_EQ(c->decode_failures, 0u);
 }
 
+// A client that joins later starts from a full snapshot (exact velocities), so for a while
+// its reconstructions differ from the first client's and cost an encode of their own. Once
+// the derived velocities have forgotten the difference, the views are equal again, the server
+// notices, and both share one encode per frame.
+TEST(EncodeCacheTest, ALateJoinerRejoinsTheSharedEncodeOnceViewsConverge) {
+  const auto q = test_quantization();
+  net::ServerConfig config;
+  config.bind_address = "127.0.0.1";
+  config.port = 0;
+  auto started = net::Server::start(config, test_scene(), q);
+  ASSERT_TRUE(started.ok());
+  auto& server = **started;
+  std::vector<std::unique_ptr<RawClient>> clients;
+  const auto join = [&] {
+    clients.push_back(std::make_unique<RawClient>(server.port(), q));
+    EXPECT_TRUE(clients.back()->hello(Role::Spectator).welcome);
+    EXPECT_TRUE(clients.back()->handshake());
+    const auto until = Clock::now() + 3s;
+    while (server.counters().streaming < clients.size() && Clock::now() < until) {
+      std::this_thread::sleep_for(1ms);
+    }
+    return server.counters().streaming == clients.size();
+  };
+  ASSERT_TRUE(join());
+  std::vector<uint64_t> encodes_per_frame;
+  for (uint32_t frame = 0; frame < 80; ++frame) {
+    if (frame == 5) {
+      ASSERT_TRUE(join());
+    }
+    const uint32_t tick = 2 * (frame + 1);
+    const auto before = server.counters();
+    server.publish(net::Frame{tick, now_us(), moving_crowd(q, tick, 300)});
+    for (auto& c : clients) {
+      const uint64_t had = c->snapshots;
+      const auto until = Clock::now() + 3s;
+      while (c->snapshots == had && Clock::now() < until) c->pump(50ms);
+      ASSERT_EQ(c->snapshots, had + 1) << "frame " << frame;
+    }
+    const auto acked = Clock::now() + 3s;
+    while (server.counters().datagrams_in < before.datagrams_in + clients.size() &&
+           Clock::now() < acked) {
+      std::this_thread::sleep_for(1ms);
+    }
+    encodes_per_frame.push_back(server.counters().encodes - before.encodes);
+  }
+  // Right after the join: two chains, two encodes a frame.
+  EXPECT_EQ(encodes_per_frame[7], 2u);
+  // At the end: one chain again.
+  for (size_t f = 70; f < 80; ++f) EXPECT_EQ(encodes_per_frame[f], 1u) << "frame " << f;
+  for (const auto& c : clients) EXPECT_EQ(c->decode_failures, 0u);
+}
+
 // ---- Interest and budget
 // -------------------------------------------------------------------------
 

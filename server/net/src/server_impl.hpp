@@ -91,6 +91,7 @@ struct Server::Impl final : detail::ConnectionOwner {
                 detail::DatagramBatch& batch);
   void count_baselines();
   void learn_usual_cost(const Frame& frame);
+  protocol::ViewPtr canonical(const protocol::ViewPtr& view);
   [[nodiscard]] const detail::SentSnapshot* choose_baseline(const detail::Session& s) const;
 
   // ---- state ----
@@ -125,6 +126,9 @@ struct Server::Impl final : detail::ConnectionOwner {
   double shared_delta_bits_per_agent = 0;   // usual cost of a shared delta (EWMA)
   uint32_t frames_since_usual = 1'000'000;  // since the last sample of it
   protocol::ViewPtr prev_frame_view;        // for reference encodes
+  // This frame's reconstructions: raw → canonical, and the canonical ones by content hash.
+  std::vector<std::pair<const protocol::View*, protocol::ViewPtr>> canon_of;
+  std::vector<std::pair<uint64_t, protocol::ViewPtr>> canon_views;
   detail::Clock::time_point next_stats{};
   bool stopping = false;
   bool accepting = false;

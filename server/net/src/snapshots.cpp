@@ -61,6 +61,23 @@ Clock::duration full_wait(const detail::Session& s) {
       std::chrono::duration<double, std::milli>(std::clamp(ms, 50.0, 500.0)));
 }
 
+// FNV-1a over every field of every agent (not the padding): only to find candidates for an
+// exact comparison.
+uint64_t view_hash(const protocol::View& v) {
+  uint64_t h = 1469598103934665603ull;
+  const auto mix = [&](uint64_t x) {
+    h ^= x;
+    h *= 1099511628211ull;
+  };
+  for (const auto& a : v.agents) {
+    mix(a.id);
+    mix((uint64_t{a.x} << 16) | a.y);
+    mix((uint64_t{static_cast<uint16_t>(a.vx)} << 16) | static_cast<uint16_t>(a.vy));
+    mix((uint64_t{a.heading} << 24) | (uint64_t{a.kind} << 16) | (uint64_t{a.team} << 8) | a.flags);
+  }
+  return h;
+}
+
 double ms_since(Clock::time_point t0) {
   return std::chrono::duration<double, std::milli>(Clock::now() - t0).count();
 }
@@ -82,6 +99,8 @@ void Server::Impl::on_frame() {
   last_tick = frame.tick;
   detail::AtomicCounters::add(counters.snapshot_ticks);
   cache.clear();
+  canon_of.clear();
+  canon_views.clear();
   count_baselines();
   order.clear();
   for (auto& [id, s] : sessions) {
@@ -101,6 +120,8 @@ void Server::Impl::on_frame() {
   batch.flush();
   learn_usual_cost(frame);
   cache.clear();  // the encodings die with the frame; the views live on in the rings
+  canon_of.clear();
+  canon_views.clear();
   const auto ns = std::chrono::duration_cast<std::chrono::nanoseconds>(Clock::now() - t0).count();
   detail::AtomicCounters::add(counters.snapshot_tick_ns, static_cast<uint64_t>(ns));
 }
@@ -123,6 +144,26 @@ void Server::Impl::learn_usual_cost(const Frame& frame) {
     frames_since_usual = 0;
   }
   prev_frame_view = frame.view;
+}
+
+// Clients whose histories differ hold different reconstructions of the same frame until
+// the velocity filter forgets the difference (SPEC.md §5.8: 17 snapshots on the plaza);
+// then their views are equal and they can share a baseline again. Per frame, each distinct
+// reconstruction is hashed once and compared with the others; equal ones map to the first.
+protocol::ViewPtr Server::Impl::canonical(const protocol::ViewPtr& view) {
+  for (const auto& [raw, canon] : canon_of) {
+    if (raw == view.get()) return canon;
+  }
+  const uint64_t h = view_hash(*view);
+  for (const auto& [hash, canon] : canon_views) {
+    if (hash == h && canon->agents == view->agents && canon->tick == view->tick) {
+      canon_of.emplace_back(view.get(), canon);
+      return canon;
+    }
+  }
+  canon_views.emplace_back(h, view);
+  canon_of.emplace_back(view.get(), view);
+  return view;
 }
 
 // Whether a client without a viewport gets the shared view now (Send, with its encoding),
@@ -274,9 +315,11 @@ void Server::Impl::transmit(detail::Session& s, const protocol::EncodedSnapshot&
     while (!s.ring.empty() && s.ring.front().seq != keep) s.ring.pop_front();
   }
   // What the client will hold is what it decodes: the encoder's reconstruction (derived
-  // velocities and headings), not the target (SPEC.md §5.4). Clients sent the same encoding
-  // share it, and with it their next baseline.
-  s.ring.push_back({seq, frame.tick, enc.view, shared, Clock::now(), false, full});
+  // velocities and headings), not the target (SPEC.md §5.4, §5.8). Clients sent the same
+  // encoding share it, and with it their next baseline; reconstructions of this frame that
+  // came out equal from different baselines are made one, so those clients share too.
+  s.ring.push_back({seq, frame.tick, shared ? canonical(enc.view) : enc.view, shared, Clock::now(),
+                    false, full});
   while (s.ring.size() > config.baseline_window) s.ring.pop_front();
 }
 
