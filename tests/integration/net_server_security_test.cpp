@@ -97,6 +97,29 @@ TEST_F(NetSecurityTest, GoodClientCompletesHandshakeAndDecodesWhatWasPublished) 
   EXPECT_EQ(server_->counters().streaming, 2u);
 }
 
+TEST_F(NetSecurityTest, EncryptedSnapshotsDecode) {
+  net::ServerConfig config;
+  config.encrypt = true;
+  start(config);  // the good client decodes sealed snapshots throughout (TearDown checks)
+  RawClient c(port(), quant_);
+  const auto r = c.hello(Role::Spectator);
+  ASSERT_TRUE(r.welcome);
+  EXPECT_TRUE(r.welcome->encrypted);
+  ASSERT_TRUE(c.handshake());
+  const auto until = Clock::now() + 5s;
+  while (c.snapshots < 20 && Clock::now() < until) c.pump(100ms);
+  EXPECT_GE(c.snapshots, 20u);
+  EXPECT_EQ(c.decode_failures, 0u);
+  EXPECT_EQ(c.bad_datagrams, 0u);
+  // A sealed snapshot does not open as a plain one: the bytes on the wire are not the part.
+  RawClient plain(port(), quant_);
+  ASSERT_TRUE(plain.hello(Role::Spectator).welcome);
+  plain.welcome->encrypted = false;  // pretend
+  ASSERT_TRUE(plain.handshake());
+  for (int i = 0; i < 10; ++i) plain.pump(100ms);
+  EXPECT_EQ(plain.snapshots, 0u);
+}
+
 TEST_F(NetSecurityTest, ForgedTokenIsRefused) {
   start();
   auto c = welcomed();
