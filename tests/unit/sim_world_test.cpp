@@ -305,3 +305,30 @@ TEST(World, MultiChunkGridGivesTheSameWorldAsOneThread) {
   EXPECT_EQ(one.state_hash(), four.state_hash());
   EXPECT_EQ(four.thread_count(), 4u);
 }
+
+TEST(World, FollowersDoNotHoldBackTheirVirtualLeader) {
+  // A player's leader is a virtual agent steered to a point target; its team trails it. Group
+  // gaze and attraction on the leader itself would make the team a brake.
+  SceneDesc s = small_scene(0);
+  World w = make(s);
+  const GroupId g = *w.create_group(kNoPlan);
+  AgentSpawn a;
+  a.position = {3, 17};
+  a.desired_speed = 1.5f;
+  a.group = g;
+  const AgentId leader = *w.spawn(a);
+  ASSERT_TRUE(w.set_group_leader(g, leader).ok());
+  for (int k = 0; k < 3; ++k) {
+    AgentSpawn f;
+    f.position = {2.0f, 16.0f + static_cast<float>(k)};
+    f.group = g;
+    ASSERT_TRUE(w.spawn(f).ok());
+  }
+  ASSERT_TRUE(w.set_group_target(g, {28, 17}).ok());
+  w.step(120);  // 2 s to get going
+  const Vec2 before = *w.position(leader);
+  w.step(240);  // 4 s of walking east above the pillar
+  const Vec2 after = *w.position(leader);
+  const float speed = (after.x - before.x) / 4.0f;
+  EXPECT_GT(speed, 1.2f) << "the leader walked at " << speed << " m/s, desired 1.5";
+}

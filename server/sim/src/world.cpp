@@ -898,16 +898,22 @@ struct World::Impl {
     const float inv_mass = 1.0f / p.mass;
     float accx = drive.x + sx * inv_mass;
     float accy = drive.y + sy * inv_mass;
-    // Group force [M2010]: gaze, attraction to the centre, repulsion between members.
+    // Group force [M2010]: gaze, attraction to the centre, repulsion between members. A
+    // designated leader (a player or a tracked person; M2010's groups have none) decides where
+    // the group goes, so it feels only the repulsion: with gaze and attraction its trailing
+    // followers would brake it (a player's leader with three followers walked at 0.25 m/s
+    // instead of 1.5), and the followers already keep up through their follow steering.
     const GroupId g = group[i];
     const GroupFrame& gf = gframe[g];
     const uint32_t gn = gf.n;
     if (gn > 1) {
-      const float tcx = gf.cx - pxi, tcy = gf.cy - pyi;
-      const Force2 gaze = group_gaze_accel(p, vxi, vyi, tcx, tcy);
-      const Force2 att = group_attraction_accel(p, tcx, tcy, gn);
-      accx += gaze.x + att.x;
-      accy += gaze.y + att.y;
+      if (gf.leader != i) {
+        const float tcx = gf.cx - pxi, tcy = gf.cy - pyi;
+        const Force2 gaze = group_gaze_accel(p, vxi, vyi, tcx, tcy);
+        const Force2 att = group_attraction_accel(p, tcx, tcy, gn);
+        accx += gaze.x + att.x;
+        accy += gaze.y + att.y;
+      }
       const Group& gr = groups[g];
       for (uint32_t m = 0; m < gr.count; ++m) {
         const uint32_t j = slot_index[gr.members[m]];
