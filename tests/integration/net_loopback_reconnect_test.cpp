@@ -6,6 +6,7 @@
 #include <chrono>
 #include <string>
 
+#include "net_loopback_compare.hpp"
 #include "net_loopback_harness.hpp"
 #include "throng/client/session.hpp"
 
@@ -62,9 +63,7 @@ TEST(NetReconnect, ClientComesBackAfterAServerRestart) {
   EXPECT_NE(w->session_id, first_session);
   const auto view = s.latest_view();
   ASSERT_TRUE(view);
-  const auto published = server->view_at(view->tick);
-  ASSERT_TRUE(published);
-  EXPECT_TRUE(view->agents == published->agents);
+  EXPECT_EQ(throng::test::differs_from_world(*server, *view), "");
 }
 
 TEST(NetReconnect, NoReconnectWhenDisabled) {

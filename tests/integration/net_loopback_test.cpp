@@ -1,16 +1,17 @@
 // Loopback: an in-process server streaming a walking crowd to 50 decoding clients. Every
-// client converges to the server's world: its newest view is the view the server published at
-// that tick, and within 1 cm of the simulator's float positions. A player gets its leader and
+// client converges to the server's world: its newest view has the ids, positions and
+// attributes the server published at that tick (velocities, derived on the wire, close to the
+// published ones), within 1 cm of the simulator's float positions. A player gets its leader and
 // steers it.
 
 #include <gtest/gtest.h>
 
 #include <chrono>
-#include <cmath>
 #include <memory>
 #include <string>
 #include <vector>
 
+#include "net_loopback_compare.hpp"
 #include "net_loopback_harness.hpp"
 #include "throng/client/session.hpp"
 
@@ -20,6 +21,7 @@ using namespace std::chrono_literals;
 using throng::client::ClientConfig;
 using throng::client::ConnectionState;
 using throng::client::Session;
+using throng::test::differs_from_world;
 using throng::test::IoThread;
 using throng::test::SimServer;
 using throng::test::wait_until;
@@ -35,23 +37,11 @@ ClientConfig config_for(uint16_t port) {
   return c;
 }
 
-// The client's view equals the server's at the same tick, and lies within 1 cm of the truth.
+// The client's view is the server's at the same tick (ids, positions, attributes exactly;
+// derived velocities close), and lies within 1 cm of the truth.
 void expect_converged(const SimServer& server, const throng::protocol::View& view,
                       const std::string& who) {
-  const auto published = server.view_at(view.tick);
-  ASSERT_TRUE(published) << who << ": the server has no record of tick " << view.tick;
-  ASSERT_EQ(view.agents.size(), published->agents.size()) << who;
-  EXPECT_TRUE(view.agents == published->agents) << who << " differs at tick " << view.tick;
-  const auto truth = server.truth_at(view.tick);
-  ASSERT_EQ(truth.size(), view.agents.size()) << who;
-  const auto& q = server.quantization();
-  float worst = 0;
-  for (size_t i = 0; i < truth.size(); ++i) {
-    ASSERT_EQ(view.agents[i].id, truth[i].id) << who;
-    worst = std::max({worst, std::abs(q.x_of(view.agents[i]) - truth[i].x),
-                      std::abs(q.y_of(view.agents[i]) - truth[i].y)});
-  }
-  EXPECT_LE(worst, 0.01f) << who << ": max position error " << worst << " m at tick " << view.tick;
+  EXPECT_EQ(differs_from_world(server, view), "") << who;
 }
 
 TEST(NetLoopback, FiftyClientsConvergeToTheServersWorld) {

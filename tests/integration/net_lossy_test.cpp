@@ -1,7 +1,8 @@
 // A lossy relay (drop 20 %, duplicate 5 %, up to 40 ms extra delay, both directions) between
 // one client and the server for ~3 s: the client keeps completing snapshots, every view it
-// completes is exactly the server's, and within 3 snapshots of the loss stopping it holds the
-// current world again.
+// completes is the server's (ids, positions, attributes exactly; velocities, derived on the
+// wire, close: net_loopback_compare.hpp), and within 3 snapshots of the loss stopping it holds
+// the current world again.
 
 #include <gtest/gtest.h>
 
@@ -9,6 +10,7 @@
 #include <string>
 #include <thread>
 
+#include "net_loopback_compare.hpp"
 #include "net_loopback_harness.hpp"
 #include "net_lossy_relay.hpp"
 #include "throng/client/session.hpp"
@@ -20,6 +22,7 @@ using Clock = std::chrono::steady_clock;
 using throng::client::ClientConfig;
 using throng::client::ConnectionState;
 using throng::client::Session;
+using throng::test::differs_from_world;
 using throng::test::IoThread;
 using throng::test::LossyRelay;
 using throng::test::SimServer;
@@ -40,7 +43,7 @@ TEST(NetLossy, ClientKeepsUpThroughLossAndConvergesRightAfter) {
   s.start();
   ASSERT_TRUE(wait_until([&] { return s.stats().snapshots >= 10; }, 10s)) << s.reason();
 
-  // ~3 s of loss. Every view completed meanwhile must be exactly the server's at its tick.
+  // ~3 s of loss. Every view completed meanwhile must be the server's at its tick.
   relay.set_lossy(true);
   const auto before = s.stats();
   const auto loss_end = Clock::now() + 3s;
@@ -49,9 +52,7 @@ TEST(NetLossy, ClientKeepsUpThroughLossAndConvergesRightAfter) {
   while (Clock::now() < loss_end) {
     if (const auto v = s.latest_view(); v && v->tick != last_checked) {
       last_checked = v->tick;
-      const auto published = server->view_at(v->tick);
-      ASSERT_TRUE(published);
-      ASSERT_TRUE(v->agents == published->agents) << "wrong view at tick " << v->tick;
+      ASSERT_EQ(differs_from_world(*server, *v), "") << "wrong view";
       ++checked;
     }
     std::this_thread::sleep_for(2ms);
@@ -68,7 +69,7 @@ TEST(NetLossy, ClientKeepsUpThroughLossAndConvergesRightAfter) {
   EXPECT_EQ(s.state(), ConnectionState::Streaming);
 
   // Loss stops. The server's newest tick now is t0; the first complete view of a later tick
-  // must come within 3 snapshots, and be exactly the server's.
+  // must come within 3 snapshots, and be the server's.
   relay.set_lossy(false);
   const auto t0 = server->latest_tick();
   ASSERT_TRUE(t0);
@@ -83,9 +84,7 @@ TEST(NetLossy, ClientKeepsUpThroughLossAndConvergesRightAfter) {
       3s));
   EXPECT_LE(first_after->tick, *t0 + 3 * step)
       << "converged only " << (first_after->tick - *t0) / step << " snapshots after the loss";
-  const auto published = server->view_at(first_after->tick);
-  ASSERT_TRUE(published);
-  EXPECT_TRUE(first_after->agents == published->agents);
+  EXPECT_EQ(differs_from_world(*server, *first_after), "") << "after the loss";
   EXPECT_EQ(s.stats().decode_errors, 0u);
   EXPECT_EQ(s.stats().reconnects, 0u);
 }

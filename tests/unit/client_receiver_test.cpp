@@ -5,6 +5,7 @@
 
 #include <algorithm>
 #include <random>
+#include <string>
 #include <vector>
 
 #include "snapshot_receiver.hpp"
@@ -66,9 +67,32 @@ SnapshotPacketHeader header(uint16_t seq, uint16_t baseline_seq = kNoBaselineSeq
   return h;
 }
 
+// The encoder's output, including `view`: the target as a decoder reconstructs it (kept
+// agents' velocities and headings are derived on both sides, not sent), which is what a
+// receiver must hold afterwards and what later deltas must be coded against.
+throng::protocol::EncodedSnapshot encode_snapshot(const View* baseline, const View& target) {
+  return throng::protocol::encode_snapshot(plaza(), baseline, target, 1'000'000ull * target.tick);
+}
+
 std::vector<std::vector<uint8_t>> encode(const View* baseline, const View& target) {
-  auto e = throng::protocol::encode_snapshot(plaza(), baseline, target, 1'000'000ull * target.tick);
-  return e.parts;
+  return encode_snapshot(baseline, target).parts;
+}
+
+// What the codec sends exactly (SPEC.md §5.1): ids, positions, kind, team and flags. "" when
+// `decoded` has `target`'s agents that way, else the first difference.
+std::string exact_fields_differ(const std::vector<AgentState>& decoded, const View& target) {
+  if (decoded.size() != target.agents.size()) {
+    return std::to_string(decoded.size()) + " agents, not " + std::to_string(target.agents.size());
+  }
+  for (size_t i = 0; i < decoded.size(); ++i) {
+    const auto& a = decoded[i];
+    const auto& b = target.agents[i];
+    if (a.id != b.id || a.x != b.x || a.y != b.y || a.kind != b.kind || a.team != b.team ||
+        a.flags != b.flags) {
+      return "agent " + std::to_string(b.id) + " differs";
+    }
+  }
+  return {};
 }
 
 struct Feed {
@@ -98,7 +122,8 @@ TEST(ClientReceiver, FullSnapshotInManyPartsCompletesInAnyOrder) {
   SnapshotReceiver r(plaza(), true, c);
   Feed feed(r);
   const View target = world(60, 3000);
-  auto parts = encode(nullptr, target);
+  const auto full = encode_snapshot(nullptr, target);
+  auto parts = full.parts;
   ASSERT_GT(parts.size(), 2u) << "the test needs a multi-part snapshot";
   std::reverse(parts.begin(), parts.end());
   for (size_t i = 0; i < parts.size(); ++i) {
@@ -109,7 +134,14 @@ TEST(ClientReceiver, FullSnapshotInManyPartsCompletesInAnyOrder) {
   }
   ASSERT_EQ(feed.completions, 1);
   ASSERT_TRUE(feed.last->view);
-  EXPECT_EQ(feed.last->view->agents, target.agents);
+  // The encoder's reconstruction; a full snapshot is all adds, so that is the target's ids,
+  // positions, attributes and (given) velocities.
+  EXPECT_EQ(feed.last->view->agents, full.view->agents);
+  EXPECT_EQ(exact_fields_differ(feed.last->view->agents, target), "");
+  for (size_t i = 0; i < target.agents.size() && i < feed.last->view->agents.size(); ++i) {
+    EXPECT_EQ(feed.last->view->agents[i].vx, target.agents[i].vx) << i;
+    EXPECT_EQ(feed.last->view->agents[i].vy, target.agents[i].vy) << i;
+  }
   EXPECT_EQ(feed.last->seq, 5);
   EXPECT_EQ(feed.last->tick, 60u);
   EXPECT_EQ(feed.last->tick_time_us, 60'000'000u);
@@ -134,9 +166,10 @@ TEST(ClientReceiver, DeltaAgainstAStoredBaselineWithAddsAndRemoves) {
   ReceiverCounters c;
   SnapshotReceiver r(plaza(), true, c);
   Feed feed(r);
-  const View base = world(60, 500);
-  for (const auto& p : encode(nullptr, base)) feed(10, kNoBaselineSeq, p);
+  const auto full = encode_snapshot(nullptr, world(60, 500));
+  for (const auto& p : full.parts) feed(10, kNoBaselineSeq, p);
   ASSERT_EQ(feed.completions, 1);
+  const View& base = *full.view;  // what the receiver holds: the delta is coded against it
 
   View next = world(62, 500);
   // Remove every tenth agent, add two new ones at the end.
@@ -157,10 +190,14 @@ TEST(ClientReceiver, DeltaAgainstAStoredBaselineWithAddsAndRemoves) {
   next.agents = kept;
 
   feed.pushed.clear();
-  for (const auto& p : encode(&base, next)) feed(11, 10, p);
+  const auto delta = encode_snapshot(&base, next);
+  for (const auto& p : delta.parts) feed(11, 10, p);
   ASSERT_EQ(feed.completions, 2);
-  EXPECT_EQ(feed.last->view->agents, next.agents);
-  EXPECT_EQ(feed.pushed, next.agents);
+  // Exactly the encoder's reconstruction, velocities and headings included; and the target's
+  // ids, positions and attributes (its kept agents' velocities are derived, not the target's).
+  EXPECT_EQ(feed.last->view->agents, delta.view->agents);
+  EXPECT_EQ(feed.pushed, delta.view->agents);
+  EXPECT_EQ(exact_fields_differ(feed.last->view->agents, next), "");
   std::sort(feed.removed.begin(), feed.removed.end());
   EXPECT_EQ(feed.removed, gone);
   EXPECT_EQ(c.full_snapshots, 1u);
@@ -174,21 +211,27 @@ TEST(ClientReceiver, ANewerBaselineRetiresOlderViews) {
   Feed feed(r);
   View v[4];
   for (int i = 0; i < 4; ++i) v[i] = world(static_cast<uint32_t>(60 + 2 * i), 200);
-  for (const auto& p : encode(nullptr, v[0])) feed(1, kNoBaselineSeq, p);
-  for (const auto& p : encode(&v[0], v[1])) feed(2, 1, p);
-  for (const auto& p : encode(&v[0], v[2])) feed(3, 1, p);
+  // Each delta is coded against the baseline as the receiver decoded it (EncodedSnapshot::view).
+  const auto e1 = encode_snapshot(nullptr, v[0]);
+  for (const auto& p : e1.parts) feed(1, kNoBaselineSeq, p);
+  for (const auto& p : encode(e1.view.get(), v[1])) feed(2, 1, p);
+  const auto e3 = encode_snapshot(e1.view.get(), v[2]);
+  for (const auto& p : e3.parts) feed(3, 1, p);
   EXPECT_EQ(r.stored_views(), 3u);
   // The server moves its baseline to 3: views 1 and 2 can never be used again.
-  for (const auto& p : encode(&v[2], v[3])) feed(4, 3, p);
+  const auto e4 = encode_snapshot(e3.view.get(), v[3]);
+  for (const auto& p : e4.parts) feed(4, 3, p);
   EXPECT_EQ(feed.completions, 4);
+  ASSERT_TRUE(feed.last->view);
+  EXPECT_EQ(feed.last->view->agents, e4.view->agents);
   EXPECT_EQ(r.stored_views(), 2u);  // 3 and 4
   // A reordered part coded against retired view 1 is late, not an error.
-  auto late = encode(&v[0], v[3]);
+  auto late = encode(e1.view.get(), v[3]);
   feed(5, 1, late.front());
   EXPECT_EQ(c.late_parts, 1u);
   EXPECT_EQ(c.decode_errors, 0u);
   // A baseline never received is an error.
-  feed(6, 40, encode(&v[3], v[3]).front());
+  feed(6, 40, encode(e4.view.get(), v[3]).front());
   EXPECT_EQ(c.drops[static_cast<size_t>(Drop::NoBaseline)], 1u);
   EXPECT_EQ(c.decode_errors, 1u);
 }
