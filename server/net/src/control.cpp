@@ -169,7 +169,10 @@ void Server::Impl::on_operator_command(detail::Session& s, const protocol::Opera
       return;
     }
     answer(true, "kicked session " + std::to_string(target));  // before: it may be ourselves
-    end_session(*it->second, protocol::ByeReason::Kicked, "kicked by an operator");
+    // Look again: answering may have overflowed this operator's queue and ended its session
+    // (and the target's, when it kicked itself), which invalidates `it` and `s`.
+    if (const auto again = sessions.find(target); again != sessions.end())
+      end_session(*again->second, protocol::ByeReason::Kicked, "kicked by an operator");
     return;
   }
   push_command(OperatorRequest{s.id, cmd});

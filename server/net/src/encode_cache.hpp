@@ -25,8 +25,11 @@ public:
       : quant_(q), counters_(counters) {}
 
   void clear() { map_.clear(); }
-  // The encoding of target against baseline (null: full), made now or found.
-  EncodedPtr get(const protocol::View* baseline, const protocol::View& target,
+  // The encoding of target against baseline (null: full), made now or found. The key is the
+  // pair of addresses, so the entry holds both views: a view freed mid-frame (a client's own
+  // view, a ring entry) could otherwise be reallocated at the same address for another client
+  // and hit its encoding.
+  EncodedPtr get(const protocol::ViewPtr& baseline, const protocol::ViewPtr& target,
                  uint64_t tick_time_us);
   [[nodiscard]] size_t size() const { return map_.size(); }
 
@@ -40,7 +43,11 @@ private:
   };
   protocol::Quantization quant_;
   AtomicCounters& counters_;
-  std::unordered_map<std::pair<const void*, const void*>, EncodedPtr, KeyHash> map_;
+  struct Entry {
+    protocol::ViewPtr baseline, target;  // keep the key's addresses taken
+    EncodedPtr encoded;
+  };
+  std::unordered_map<std::pair<const void*, const void*>, Entry, KeyHash> map_;
 };
 
 }  // namespace throng::net::detail

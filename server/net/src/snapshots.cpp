@@ -173,7 +173,6 @@ Server::Impl::SharedDecision Server::Impl::shared_decision(detail::Session& s, c
                                                            const detail::SentSnapshot* base,
                                                            double budget, double per_snapshot) {
   using K = SharedDecision::Kind;
-  const protocol::View* base_view = base ? base->view.get() : nullptr;
   const auto cost_of = [&](const detail::EncodedPtr& e) {
     return static_cast<double>(wire_bytes(*e, config.encrypt) * 8);
   };
@@ -185,7 +184,7 @@ Server::Impl::SharedDecision Server::Impl::shared_decision(detail::Session& s, c
   // piecemeal, and it puts the client on the shared baselines.
   const double debt_limit = kDebtSeconds * config.budget_bps;
   if (!base) {
-    auto full = cache.get(nullptr, *frame.view, frame.tick_time_us);  // shared by newcomers
+    auto full = cache.get(nullptr, frame.view, frame.tick_time_us);  // shared by newcomers
     if (cost_of(full) > debt_limit) return {K::Own, nullptr};
     return {K::Send, std::move(full)};
   }
@@ -193,14 +192,26 @@ Server::Impl::SharedDecision Server::Impl::shared_decision(detail::Session& s, c
     // Back from views of its own, now and then (the encoding is this client's alone).
     const uint32_t index = frame.tick / ticks_per_snapshot;
     if ((index + s.id) % kProbeEvery != 0) return {K::Own, nullptr};
-    auto back = cache.get(base_view, *frame.view, frame.tick_time_us);
+    auto back = cache.get(base ? base->view : nullptr, frame.view, frame.tick_time_us);
     if (cost_of(back) > debt_limit) return {K::Own, nullptr};
     return {K::Send, std::move(back)};
   }
-  // On the shared baselines: likely in the cache already (others acked the same baseline).
-  const auto enc = cache.get(base_view, *frame.view, frame.tick_time_us);
   const double frames = std::max(
       1.0, static_cast<double>(frame.tick - base->tick) / static_cast<double>(ticks_per_snapshot));
+  // Affordable at a fraction r of the snapshot rate. Which frames the client takes follows
+  // from r and the frame index, so clients on the same baseline take the same frames and stay
+  // on the same baselines: one encode per baseline, not one per phase. The margin lets the
+  // bucket fill for the frames picked; a client that waited longer than 1/r is due anyway.
+  const double index = frame.tick / ticks_per_snapshot;
+  const auto picks = [&](double per_frame) {
+    const double r = per_frame <= per_snapshot ? 1.0 : per_snapshot / per_frame * kRateMargin;
+    return r >= 1.0 || std::floor((index + 1) * r) > std::floor(index * r) ||
+           frames >= 1.0 / r + 1.0;
+  };
+  // With the usual cost known, a frame this client skips needs no encode at all.
+  if (usual > 0 && !picks(usual)) return {K::Wait, nullptr};
+  // On the shared baselines: likely in the cache already (others acked the same baseline).
+  const auto enc = cache.get(base ? base->view : nullptr, frame.view, frame.tick_time_us);
   if (enc->agents > 0 && frames <= 1.0) {  // a delta over one frame: a sample
     shared_delta_bits_per_agent =
         ewma(shared_delta_bits_per_agent,
@@ -208,16 +219,7 @@ Server::Impl::SharedDecision Server::Impl::shared_decision(detail::Session& s, c
     frames_since_usual = 0;
   }
   const double cost = cost_of(enc);
-  // Affordable at a fraction r of the snapshot rate. Which frames the client takes follows
-  // from r and the frame index, so clients on the same baseline take the same frames and stay
-  // on the same baselines: one encode per baseline, not one per phase. The margin lets the
-  // bucket fill for the frames picked; a client that waited longer than 1/r is due anyway.
-  const double per_frame = usual > 0 ? usual : cost / frames;
-  const double r = per_frame <= per_snapshot ? 1.0 : per_snapshot / per_frame * kRateMargin;
-  const double index = frame.tick / ticks_per_snapshot;
-  const bool pick =
-      r >= 1.0 || std::floor((index + 1) * r) > std::floor(index * r) || frames >= 1.0 / r + 1.0;
-  if (!pick || cost > budget) return {K::Wait, nullptr};
+  if ((usual <= 0 && !picks(cost / frames)) || cost > budget) return {K::Wait, nullptr};
   return {K::Send, enc};
 }
 
@@ -264,7 +266,7 @@ bool Server::Impl::send_snapshot(detail::Session& s, const Frame& frame,
   req.leader = s.leader;
   req.max_fresh = static_cast<size_t>(std::max(0.0, std::floor(allowed / per_fresh)));
   auto built = s.interest.build(quant, req);
-  const auto enc = cache.get(base_view, *built.view, frame.tick_time_us);
+  const auto enc = cache.get(base ? base->view : nullptr, built.view, frame.tick_time_us);
   detail::AtomicCounters::add(counters.per_client_views);
   if (built.fresh > 0) {
     s.bits_per_fresh = ewma(s.bits_per_fresh, static_cast<double>(enc->payload_bits) /
