@@ -8,6 +8,7 @@
 #include <random>
 #include <vector>
 
+#include "support/quantization.hpp"
 #include "throng/client/interpolation.hpp"
 
 namespace {
@@ -18,13 +19,7 @@ using throng::protocol::AgentState;
 using throng::protocol::Quantization;
 
 Quantization plaza() {
-  Quantization q;
-  q.min_x = 0;
-  q.min_y = 0;
-  q.max_x = 40;
-  q.max_y = 30;
-  q.tick_rate = 60;
-  return q;
+  return throng::test::plaza_quantization();
 }
 
 // Position in metres, velocity in m/s; heading in steps.

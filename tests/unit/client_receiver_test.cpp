@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "snapshot_receiver.hpp"
+#include "support/quantization.hpp"
 #include "throng/protocol/packet.hpp"
 #include "throng/protocol/snapshot.hpp"
 
@@ -25,13 +26,7 @@ using throng::protocol::SnapshotPacketHeader;
 using throng::protocol::View;
 
 Quantization plaza() {
-  Quantization q;
-  q.min_x = 0;
-  q.min_y = 0;
-  q.max_x = 40;
-  q.max_y = 30;
-  q.tick_rate = 60;
-  return q;
+  return throng::test::plaza_quantization();
 }
 
 // A world of `n` agents (ids 1..n, some gaps) walking in straight lines.
