@@ -5,6 +5,7 @@
 #
 #   tests/load/load_test.sh [--build DIR] [--scene FILE] [--spectators N] [--players M]
 #                           [--seconds S] [--verify-fraction F] [--server-threads T]
+#                           [--ramp-seconds R] [--warmup W]
 #
 # Figures from this script go in docs/performance.md ("Network").
 set -euo pipefail
@@ -18,6 +19,7 @@ seconds=30
 verify=0.003  # 10k-agent decodes cost ~1.5 ms each: a few verifying clients, the rest header-only
 threads=1
 warmup=5
+ramp=5  # s over which the bots connect: 1,000 first full snapshots at once are a flood
 while [ $# -gt 0 ]; do
   case "$1" in
     --build) build=$2; shift 2 ;;
@@ -28,6 +30,7 @@ while [ $# -gt 0 ]; do
     --verify-fraction) verify=$2; shift 2 ;;
     --server-threads) threads=$2; shift 2 ;;
     --warmup) warmup=$2; shift 2 ;;
+    --ramp-seconds) ramp=$2; shift 2 ;;
     *) echo "load_test.sh: unknown option $1" >&2; exit 2 ;;
   esac
 done
@@ -56,6 +59,6 @@ done
 sleep "$warmup"  # let the crowd start walking
 
 "$bots_exe" --server "127.0.0.1:$port" --spectators "$spectators" --players "$players" \
-  --seconds "$seconds" --verify-fraction "$verify" --json
+  --seconds "$seconds" --ramp-seconds "$ramp" --verify-fraction "$verify" --json
 echo "--- server's last status line:" >&2
 grep -v summary "$log" | tail -1 >&2
