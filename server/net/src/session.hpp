@@ -69,10 +69,6 @@ struct Session {
   // Recent coded bits per fresh agent of its own views (0: no sample yet).
   double bits_per_fresh = 0;
 
-  // The last baseline used (-1: none yet). The client keeps the snapshots from it on, so
-  // baselines never go back; the ring holds nothing older.
-  int32_t last_baseline_seq = -1;
-
   [[nodiscard]] const SentSnapshot* newest_acked() const {
     for (auto it = ring.rbegin(); it != ring.rend(); ++it) {
       if (it->acked) return &*it;

@@ -98,9 +98,6 @@ void Server::Impl::on_frame() {
   frame_ticks = frame.tick > last_tick ? frame.tick - last_tick : ticks_per_snapshot;
   last_tick = frame.tick;
   detail::AtomicCounters::add(counters.snapshot_ticks);
-  cache.clear();
-  canon_of.clear();
-  canon_views.clear();
   count_baselines();
   order.clear();
   for (auto& [id, s] : sessions) {
@@ -312,7 +309,6 @@ void Server::Impl::transmit(detail::Session& s, const protocol::EncodedSnapshot&
   const bool full = base == nullptr;
   if (base) {
     // The client now lets go of everything older than this baseline; so do we.
-    s.last_baseline_seq = base->seq;
     const uint16_t keep = base->seq;  // `base` points into the ring: copy before popping
     while (!s.ring.empty() && s.ring.front().seq != keep) s.ring.pop_front();
   }

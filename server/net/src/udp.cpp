@@ -36,12 +36,6 @@ constexpr auto kChallengeInterval = std::chrono::milliseconds(100);
 // Far beyond any scene (655 m) yet small enough that metres → centimetres stays exact-ish.
 constexpr float kViewportLimit = 100000.0f;
 
-bool same_cookie(const protocol::Cookie& a, const protocol::Cookie& b) {
-  uint8_t diff = 0;  // constant time: no early exit on the first differing byte
-  for (size_t i = 0; i < a.size(); ++i) diff = static_cast<uint8_t>(diff | (a[i] ^ b[i]));
-  return diff == 0;
-}
-
 bool sane(const protocol::Viewport& v) {
   for (const float f : {v.min_x, v.min_y, v.max_x, v.max_y}) {
     if (!std::isfinite(f) || std::fabs(f) > kViewportLimit) return false;
@@ -163,7 +157,7 @@ void Server::Impl::on_challenge_response(detail::Session& s, std::span<const uin
   }
   if (!s.challenged_once) return drop(Drop::BadValue);
   if (from != s.pending_endpoint) return drop(Drop::WrongAddress);
-  if (!same_cookie(*cookie, s.cookie)) return drop(Drop::BadValue);
+  if (!protocol::mac_equal(*cookie, s.cookie)) return drop(Drop::BadValue);  // constant time
   const auto now = Clock::now();
   if (s.state != detail::UdpState::Streaming) {
     s.state = detail::UdpState::Streaming;
