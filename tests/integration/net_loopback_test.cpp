@@ -121,7 +121,11 @@ TEST(NetLoopback, HeaderOnlyClientsAckAndKeepStreamingDeltas) {
 
 TEST(NetLoopback, APlayerGetsItsLeaderAndSteersIt) {
   std::string error;
-  auto server = SimServer::start({}, error);
+  // A thin crowd: with 200 agents crossing the yard the leader's random spawn point sometimes
+  // put it against an oncoming stream that pushed it back, and the test measured the crowd.
+  SimServer::Options o;
+  o.agents = 20;
+  auto server = SimServer::start(o, error);
   ASSERT_TRUE(server) << error;
   IoThread io;
   auto cfg = config_for(server->port());
