@@ -150,14 +150,15 @@ TEST(NetLoopback, APlayerGetsItsLeaderAndSteersIt) {
     return std::nullopt;
   };
   ASSERT_TRUE(wait_until([&] { return leader_x().has_value(); }, 5s));
-  // Walk towards the far side of the yard (30 m wide) for 2 s. The leader starts from rest
-  // with its team around it, so it covers well under its 1.6 m/s top speed.
+  // Walk towards the far side of the yard (30 m wide) for 3 s. The leader starts from rest
+  // with its team around it (a follower standing in its way has to be pushed aside first), so
+  // it covers well under its 1.6 m/s top speed: 0.9-2.4 m in 2 s on a quiet machine.
   const float x0 = *leader_x();
   const float dir = x0 < 15.0f ? 1.0f : -1.0f;
   throng::protocol::ClientInput walk;
   walk.move_x = static_cast<int16_t>(dir * 32767);
   s.set_input(walk);
-  std::this_thread::sleep_for(2000ms);
+  std::this_thread::sleep_for(3000ms);
   const auto x1 = leader_x();
   ASSERT_TRUE(x1);
   EXPECT_GT(dir * (*x1 - x0), 0.25f)
