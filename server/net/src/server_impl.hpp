@@ -123,9 +123,10 @@ struct Server::Impl final : detail::ConnectionOwner {
   std::vector<detail::Session*> order;                       // this frame's streaming sessions
   size_t first_in_line = 0;  // where the next frame starts (round robin for own views)
   double own_views_ms = 0;   // spent on views of their own this frame
-  double shared_delta_bits_per_agent = 0;   // usual cost of a shared delta (EWMA)
-  uint32_t frames_since_usual = 1'000'000;  // since the last sample of it
-  protocol::ViewPtr prev_frame_view;        // for reference encodes
+  double shared_delta_bits_per_agent = 0;              // usual cost of a shared delta (EWMA)
+  uint32_t frames_since_usual = 1'000'000;             // since the last sample of it
+  protocol::ViewPtr prev_frame_view;                   // for reference encodes
+  std::unique_ptr<detail::DatagramBatch> frame_batch;  // made on the first frame, reused
   // This frame's reconstructions: raw → canonical, and the canonical ones by content hash.
   std::vector<std::pair<const protocol::View*, protocol::ViewPtr>> canon_of;
   std::vector<std::pair<uint64_t, protocol::ViewPtr>> canon_views;

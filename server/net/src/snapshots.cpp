@@ -100,11 +100,18 @@ void Server::Impl::on_frame() {
   detail::AtomicCounters::add(counters.snapshot_ticks);
   count_baselines();
   order.clear();
+  bool any_shared_candidate = false;  // someone without a viewport needs the usual cost
   for (auto& [id, s] : sessions) {
-    if (s->state == detail::UdpState::Streaming) order.push_back(s.get());
+    if (s->state != detail::UdpState::Streaming) continue;
+    order.push_back(s.get());
+    any_shared_candidate = any_shared_candidate || !s->viewport;
   }
   own_views_ms = 0;
-  detail::DatagramBatch batch(udp.native_handle(), counters);
+  // One batch for the life of the server: its buffers (thousands of datagrams a frame at
+  // 1,000 clients) keep their capacity instead of being reallocated every frame.
+  if (!frame_batch)
+    frame_batch = std::make_unique<detail::DatagramBatch>(udp.native_handle(), counters);
+  detail::DatagramBatch& batch = *frame_batch;
   // Round robin: start where the last frame ran out of time for views of their own.
   const size_t n = order.size();
   const size_t start = n > 0 ? first_in_line % n : 0;
@@ -115,7 +122,8 @@ void Server::Impl::on_frame() {
   }
   first_in_line = first_deferred.value_or(start);
   batch.flush();
-  learn_usual_cost(frame);
+  if (any_shared_candidate) learn_usual_cost(frame);  // else nobody reads the estimate
+  prev_frame_view = frame.view;
   cache.clear();  // the encodings die with the frame; the views live on in the rings
   canon_of.clear();
   canon_views.clear();
@@ -140,7 +148,6 @@ void Server::Impl::learn_usual_cost(const Frame& frame) {
     }
     frames_since_usual = 0;
   }
-  prev_frame_view = frame.view;
 }
 
 // Clients whose histories differ hold different reconstructions of the same frame until
