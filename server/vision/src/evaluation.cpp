@@ -70,18 +70,20 @@ PixelCounts count_pixels(const cv::Mat& predicted, const cv::Mat& truth) {
   return c;
 }
 
-// One background model with the blobs and tracker behind it.
+// One background model with the detector (heads or blobs) and tracker behind it.
 struct Variant {
   std::string name;
   std::optional<Pipeline> pipeline;          // codebook: the real pipeline
   cv::Ptr<cv::BackgroundSubtractor> opencv;  // mog2 / knn
   std::optional<Tracker> tracker;            // for the OpenCV models
+  std::optional<HeadDetector> heads;         // for the OpenCV models, with detector "slbp"
+  cv::Mat gray;
   cv::Mat fg;
   std::vector<Detection> detections;
   const TrackSet* tracks = nullptr;
   MotAccumulator tracking;
   MotAccumulator detection;
-  std::vector<double> total_ms, bg_ms, blobs_ms, tracking_ms;
+  std::vector<double> total_ms, bg_ms, blobs_ms, heads_ms, tracking_ms;
   PixelCounts fg_outside, fg_all;
   std::vector<double> fg_per_frame;  // F of each scored frame, for recovery
   std::vector<int64_t> fg_frame_index;
@@ -107,6 +109,7 @@ Status run_variant(Variant& v, const Frame& frame, const Calibration& calib,
     v.total_ms.push_back(t.total);
     v.bg_ms.push_back(t.background);
     v.blobs_ms.push_back(t.blobs);
+    v.heads_ms.push_back(t.heads);
     v.tracking_ms.push_back(t.tracking);
     return Ok{};
   }
@@ -116,7 +119,14 @@ Status run_variant(Variant& v, const Frame& frame, const Calibration& calib,
   cv::Mat binary;
   cv::threshold(v.fg, binary, 200, 255, cv::THRESH_BINARY);  // shadows (127) out
   clean_foreground(binary, config.blobs, v.fg);              // the same clean-up as the pipeline's
-  v.detections = find_blobs_in_clean_mask(v.fg, calib, config.blobs);
+  const Clock::time_point t_heads = Clock::now();
+  if (v.heads) {
+    cv::cvtColor(frame.image, v.gray, cv::COLOR_BGR2GRAY);
+    v.detections = v.heads->detect(v.gray, v.fg, calib);
+  } else {
+    v.detections = find_blobs_in_clean_mask(v.fg, calib, config.blobs);
+  }
+  v.heads_ms.push_back(v.heads ? ms_between(t_heads, Clock::now()) : 0.0);
   if (config.tracker.appearance_weight_m > 0) {
     cv::Mat hsv;
     for (Detection& d : v.detections) describe_appearance(frame.image, v.fg, d, hsv);
@@ -271,6 +281,7 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
   }
 
   EvalReport report;
+  report.detector = options.config.detector;
   report.source = source->info().uri;
   report.has_ground_truth = synthetic != nullptr || options.gt.has_value();
   report.match = options.match.value_or(synthetic || (options.gt && options.camera) ? MatchBy::Floor
@@ -299,6 +310,10 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     variants.emplace_back("knn", match);
     variants.back().opencv = cv::createBackgroundSubtractorKNN();
     variants.back().tracker.emplace(options.config.tracker, calibration);
+    if (const auto& main_heads = variants.front().pipeline->head_detector()) {
+      variants[1].heads.emplace(main_heads->model(), main_heads->params());
+      variants[2].heads.emplace(main_heads->model(), main_heads->params());
+    }
   }
 
   std::ofstream tracks_out, counts_out;
@@ -418,6 +433,7 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     r.stage_median_ms["capture"] = report.capture_ms_median;
     r.stage_median_ms["background"] = percentile(v.bg_ms, 0.5);
     r.stage_median_ms["blobs"] = percentile(v.blobs_ms, 0.5);
+    if (options.config.detector == "slbp") r.stage_median_ms["heads"] = percentile(v.heads_ms, 0.5);
     r.stage_median_ms["tracking"] = percentile(v.tracking_ms, 0.5);
     r.stage_median_ms["total"] = r.ms_median;
     if (options.foreground) r.fg = finish_fg(v, report.illumination_events, options);
@@ -461,7 +477,7 @@ nlohmann::json variant_json(const VariantResult& r, bool foreground) {
 std::string report_json(const EvalReport& report, bool foreground) {
   nlohmann::json j = variant_json(report.main, foreground);
   j.erase("name");
-  j["detector"] = "blobs";
+  j["detector"] = report.detector;
   j["background"] = report.main.name;
   j["source"] = report.source;
   j["frames"] = report.frames;

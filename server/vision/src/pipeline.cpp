@@ -85,15 +85,29 @@ Result<Pipeline> Pipeline::create(Calibration calibration, VisionConfig config, 
                  fmt::format("the camera file is for {}x{} images, the source gives {}x{}",
                              calibrated.width, calibrated.height, size.width, size.height)};
   }
-  return Pipeline(std::move(calibration), std::move(config), size);
+  std::optional<HeadDetector> heads;
+  if (config.detector == "slbp") {
+    if (Status ok = validate_head_params(config.heads); !ok) return ok.error();
+    const std::filesystem::path file =
+        config.head_model.empty() ? default_head_model_path() : config.head_model;
+    auto model = HeadModel::load(file);
+    if (!model) return model.error();
+    heads.emplace(std::move(*model), config.heads);
+  } else if (config.detector != "blobs") {
+    return Error{ErrorCode::BadInput,
+                 fmt::format("detector \"{}\" is not \"slbp\" or \"blobs\"", config.detector)};
+  }
+  return Pipeline(std::move(calibration), std::move(config), size, std::move(heads));
 }
 
-Pipeline::Pipeline(Calibration calibration, VisionConfig config, cv::Size size)
+Pipeline::Pipeline(Calibration calibration, VisionConfig config, cv::Size size,
+                   std::optional<HeadDetector> heads)
     : calibration_(std::move(calibration)),
       config_(std::move(config)),
       size_(size),
       background_(size, config_.codebook, config_.threads),
       tracker_(config_.tracker, calibration_),
+      heads_(std::move(heads)),
       raw_foreground_(size, CV_8UC1, cv::Scalar(0)),
       foreground_(size, CV_8UC1, cv::Scalar(0)),
       protect_(size, CV_8UC1, cv::Scalar(0)) {}
@@ -135,13 +149,21 @@ Result<const TrackSet*> Pipeline::process(const Frame& frame) {
   }
   const Clock::time_point t_bg = Clock::now();
   clean_foreground(raw_foreground_, config_.blobs, foreground_);
-  detections_ = find_blobs_in_clean_mask(foreground_, calibration_, config_.blobs);
+  const Clock::time_point t_clean = Clock::now();
+  if (heads_) {
+    cv::cvtColor(frame.image, gray_, cv::COLOR_BGR2GRAY);
+    detections_ = heads_->detect(gray_, foreground_, calibration_);
+  } else {
+    detections_ = find_blobs_in_clean_mask(foreground_, calibration_, config_.blobs);
+  }
+  const Clock::time_point t_detect = Clock::now();
   if (config_.tracker.appearance_weight_m > 0)
     for (Detection& d : detections_) describe_appearance(frame.image, foreground_, d, hsv_);
   const Clock::time_point t_blobs = Clock::now();
   const TrackSet& set = tracker_.update(frame, detections_);
   times_.background = std::chrono::duration<double, std::milli>(t_bg - start).count();
   times_.blobs = std::chrono::duration<double, std::milli>(t_blobs - t_bg).count();
+  times_.heads = heads_ ? std::chrono::duration<double, std::milli>(t_detect - t_clean).count() : 0;
   times_.tracking = ms_since(t_blobs);
   times_.total = ms_since(start);
   return &set;

@@ -105,7 +105,18 @@ void describe(BlobParams& p, F&& f) {
 }
 
 template <class F>
+void describe(HeadDetectorParams& p, F&& f) {
+  f("stride_px", p.stride_px);
+  f("threshold_offset", p.threshold_offset);
+  f("nms_m", p.nms_m);
+  f("min_foreground", p.min_foreground);
+  f("min_region_px", p.min_region_px);
+  f("roi_margin", p.roi_margin);
+}
+
+template <class F>
 void describe(VisionConfig& c, F&& f) {
+  f("detector", c.detector);
   f("threads", c.threads);
   f("protect_tracks", c.protect_tracks);
   f("protect_margin_px", c.protect_margin_px);
@@ -116,7 +127,10 @@ void describe(VisionConfig& c, F&& f) {
 // other types are errors.
 template <class T>
 bool read_value(const json& v, T& out) {
-  if constexpr (std::is_same_v<T, bool>) {
+  if constexpr (std::is_same_v<T, std::string>) {
+    if (!v.is_string()) return false;
+    out = v.get<std::string>();
+  } else if constexpr (std::is_same_v<T, bool>) {
     if (!v.is_boolean()) return false;
     out = v.get<bool>();
   } else if constexpr (std::is_integral_v<T>) {
@@ -181,7 +195,7 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
     return Error{ErrorCode::BadInput, fmt::format("{}: not JSON: {}", origin, e.what())};
   }
   VisionConfig config;
-  const std::vector<std::string> sections{"codebook", "blobs", "tracker", "description"};
+  const std::vector<std::string> sections{"codebook", "blobs", "tracker", "heads", "description"};
   if (auto err = read_section(doc, config, "", origin, sections)) return *err;
   if (doc.contains("description") && !doc["description"].is_string()) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /description must be a string", origin)};
@@ -194,6 +208,25 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
   }
   if (doc.contains("tracker")) {
     if (auto err = read_section(doc["tracker"], config.tracker, "/tracker", origin)) return *err;
+  }
+  if (doc.contains("heads")) {
+    const json& heads = doc["heads"];
+    if (auto err = read_section(heads, config.heads, "/heads", origin, {"model"})) return *err;
+    if (heads.contains("model")) {
+      if (!heads["model"].is_string() || heads["model"].get<std::string>().empty()) {
+        return Error{ErrorCode::BadInput,
+                     fmt::format("{}: /heads/model: must be a file name", origin)};
+      }
+      config.head_model = heads["model"].get<std::string>();
+    }
+  }
+  if (config.detector != "slbp" && config.detector != "blobs") {
+    return Error{ErrorCode::BadInput,
+                 fmt::format("{}: /detector: \"{}\" is not \"slbp\" or \"blobs\"", origin,
+                             config.detector)};
+  }
+  if (Status ok = validate_head_params(config.heads); !ok) {
+    return Error{ErrorCode::BadInput, fmt::format("{}: /heads: {}", origin, ok.error().message)};
   }
   if (Status ok = CodebookModel::validate(config.codebook, cv::Size(640, 480)); !ok) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /codebook: {}", origin, ok.error().message)};
@@ -223,7 +256,11 @@ Result<VisionConfig> load_vision_config(const std::filesystem::path& file) {
   if (!in) return Error{ErrorCode::NotFound, fmt::format("{}: cannot open", file.string())};
   std::stringstream text;
   text << in.rdbuf();
-  return parse_vision_config(text.str(), file.string());
+  auto config = parse_vision_config(text.str(), file.string());
+  // A model named in a config file is found next to it, wherever the program runs from.
+  if (config && !config->head_model.empty() && config->head_model.is_relative())
+    config->head_model = file.parent_path() / config->head_model;
+  return config;
 }
 
 std::string vision_config_json(const VisionConfig& config) {
@@ -231,6 +268,9 @@ std::string vision_config_json(const VisionConfig& config) {
   out["codebook"] = write_section(config.codebook);
   out["blobs"] = write_section(config.blobs);
   out["tracker"] = write_section(config.tracker);
+  out["heads"] = write_section(config.heads);
+  out["heads"]["model"] =
+      (config.head_model.empty() ? default_head_model_path() : config.head_model).string();
   return out.dump(2);
 }
 

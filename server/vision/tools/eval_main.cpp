@@ -15,7 +15,7 @@ namespace tv = throng::vision;
 int main(int argc, char** argv) {
   CLI::App app{"Throng vision evaluation: detection/tracking scores and timings"};
   tv::EvalOptions options;
-  std::string gt, camera, config_file, detector = "blobs", match = "auto";
+  std::string gt, camera, config_file, detector, model, match = "auto";
   std::string render_dir, video, tracks_out, counts_csv;
   bool json = false, print_config = false;
   int threads = 0;
@@ -27,7 +27,10 @@ int main(int argc, char** argv) {
   app.add_option("--camera", camera, "Camera file (synthetic: the source's own camera)");
   app.add_option("--config", config_file, "Vision configuration JSON (content/vision/*.json)");
   app.add_option("--frames", options.frames, "Stop after this many frames (default: all)");
-  app.add_option("--detector", detector, "Detector: blobs")->check(CLI::IsMember({"blobs"}));
+  app.add_option("--detector", detector,
+                 "Detector: slbp (the S-LBP/SVM head detector, default) or blobs (Vision I)")
+      ->check(CLI::IsMember({"slbp", "blobs"}));
+  app.add_option("--model", model, "Head detector model (default: content/models/head-slbp.json)");
   app.add_option("--match", match, "Matching: auto, floor (0.3 m) or iou (>= 0.5)")
       ->check(CLI::IsMember({"auto", "floor", "iou"}));
   app.add_option("--max-distance", options.max_floor_distance_m, "Floor match gate, metres");
@@ -61,6 +64,8 @@ int main(int argc, char** argv) {
     options.config = std::move(*config);
   }
   if (threads > 0) options.config.threads = threads;
+  if (!detector.empty()) options.config.detector = detector;
+  if (!model.empty()) options.config.head_model = model;
   // OpenCV's own parallel loops (MOG2, KNN, morphology, optical flow) get the same number of
   // threads as the codebook, so that the side-by-side timings compare like with like.
   cv::setNumThreads(options.config.threads);

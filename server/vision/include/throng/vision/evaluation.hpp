@@ -54,6 +54,8 @@ struct VariantResult {
   std::string name;      // "codebook", "mog2", "knn"
   MotSummary tracking;   // confirmed tracks vs ground truth
   MotSummary detection;  // detections vs ground truth (ids ignored)
+  // capture, background, blobs (clean-up and detection: heads or blobs, appearance), heads (the
+  // head detector alone, with detector "slbp"), tracking, total.
   std::map<std::string, double> stage_median_ms;
   double ms_median = 0, ms_p99 = 0;  // whole pipeline per frame (capture excluded)
   ForegroundScore fg;
@@ -61,6 +63,7 @@ struct VariantResult {
 
 struct EvalReport {
   std::string source;
+  std::string detector;  // "slbp" or "blobs"
   int64_t frames = 0;
   int64_t scored_from = 0;
   MatchBy match = MatchBy::Floor;

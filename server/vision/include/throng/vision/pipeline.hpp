@@ -5,6 +5,7 @@
 // process(); the runner (runner.hpp) puts it on its own thread next to the simulation.
 
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <unordered_map>
 #include <vector>
@@ -16,6 +17,7 @@
 #include "throng/vision/codebook.hpp"
 #include "throng/vision/error.hpp"
 #include "throng/vision/frame.hpp"
+#include "throng/vision/head_detector.hpp"
 #include "throng/vision/tracker.hpp"
 #include "throng/vision/tracks.hpp"
 
@@ -27,6 +29,12 @@ struct VisionConfig {
   CodebookParams codebook;
   BlobParams blobs;
   TrackerParams tracker;
+  // "slbp": the head-and-shoulders detector finds people inside the foreground regions
+  // (head_detector.hpp); "blobs": the regions' own centroids and splits (blobs.hpp), the
+  // fallback that needs no model.
+  std::string detector = "slbp";
+  HeadDetectorParams heads;
+  std::filesystem::path head_model;  // empty: the shipped model (default_head_model_path)
   int threads = 1;  // background model row bands
   // Boxes of confirmed tracks are kept out of the auxiliary codebook, so that a person who
   // stands still is not learnt as background (the seed's aim: "without absorbing people").
@@ -38,15 +46,16 @@ struct VisionConfig {
   float protect_min_travel_m = 0.5f;
 };
 
-// JSON object with optional sections "codebook", "blobs", "tracker" and keys "threads",
-// "protect_tracks", "protect_margin_px". Unknown keys and wrong types are errors naming the
+// JSON object with optional sections "codebook", "blobs", "tracker", "heads" (with "model", a
+// file name relative to the config file) and keys "detector", "threads", "protect_tracks",
+// "protect_margin_px", "protect_min_travel_m". Unknown keys and wrong types are errors naming the
 // JSON pointer; missing keys keep their defaults; values are range-checked by each part.
 Result<VisionConfig> parse_vision_config(const std::string& json_text, const std::string& origin);
 Result<VisionConfig> load_vision_config(const std::filesystem::path& file);
 std::string vision_config_json(const VisionConfig& config);  // every key, for --print-config
 
 struct StageTimes {  // milliseconds of the last process() call
-  double background = 0, blobs = 0, tracking = 0, total = 0;
+  double background = 0, blobs = 0, heads = 0, tracking = 0, total = 0;
 };
 
 // The colour histogram of a detection's pixels that are set in `clean_mask` (tracks.hpp:
@@ -57,6 +66,8 @@ void describe_appearance(const cv::Mat& bgr, const cv::Mat& clean_mask, Detectio
 
 class Pipeline {
 public:
+  // With detector "slbp" the model file is loaded here: a missing or corrupt file is an error
+  // naming it.
   static Result<Pipeline> create(Calibration calibration, VisionConfig config, cv::Size size);
 
   // A frame of another size than the pipeline's is refused (BadFrame); the model is untouched.
@@ -72,9 +83,12 @@ public:
   [[nodiscard]] const CodebookModel& background() const { return background_; }
   [[nodiscard]] const Calibration& calibration() const { return calibration_; }
   [[nodiscard]] const VisionConfig& config() const { return config_; }
+  // With detector "slbp"; nullopt with "blobs".
+  [[nodiscard]] const std::optional<HeadDetector>& head_detector() const { return heads_; }
 
 private:
-  Pipeline(Calibration calibration, VisionConfig config, cv::Size size);
+  Pipeline(Calibration calibration, VisionConfig config, cv::Size size,
+           std::optional<HeadDetector> heads);
   void update_protect_mask();
 
   Calibration calibration_;
@@ -82,6 +96,8 @@ private:
   cv::Size size_;
   CodebookModel background_;
   Tracker tracker_;
+  std::optional<HeadDetector> heads_;
+  cv::Mat gray_;
   cv::Mat raw_foreground_;
   cv::Mat foreground_;
   cv::Mat protect_;

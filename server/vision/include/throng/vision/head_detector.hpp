@@ -1,0 +1,121 @@
+#pragma once
+// The head-and-shoulders detector (seed 000 §3.1.2-3.1.3, stages 2-4): inside each foreground
+// region, 32 x 32 windows of the canonical frame (head_window.hpp) are described by semantic
+// LBP (slbp.hpp) and classified by a linear SVM; windows above threshold are thinned by
+// non-maximum suppression on the floor and become the tracker's detections in place of blob
+// centroids. So people walking together, one blob, come out as one detection per head, and
+// regions with no head (bags, carts, shadows) come out as none.
+//
+// Perspective segments (seed 000, Figure 12): a model holds one linear SVM per range of view
+// tilt (view_tilt_deg: the angle from the vertical at which the camera sees a person), because
+// a person's look changes from a round head with shoulders under the camera to a leaning body
+// at the edge of a wide lens. A region is classified by the segment of its own tilt.
+//
+// Model file (JSON, docs/vision.md): format "throng-head-detector", version, the feature layout
+// (which must be exactly this build's: LBP(8,1), 58 S-LBP bins, 32-px window, 2x2 + 4x4
+// regions, L1-sqrt, 1160 dims; another layout is refused, never misread), the canonical window,
+// and per segment its tilt range, weights, bias and threshold. `content/tools/train-detector`
+// makes it (head_training.hpp).
+
+#include <cstdint>
+#include <filesystem>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "throng/vision/calibration.hpp"
+#include "throng/vision/error.hpp"
+#include "throng/vision/head_window.hpp"
+#include "throng/vision/slbp.hpp"
+#include "throng/vision/tracks.hpp"
+
+namespace throng::vision {
+
+struct HeadSegment {
+  float max_tilt_deg = 90;  // people seen at tilts below this (and above the previous segment's)
+  float bias = 0;           // decision value = weights . descriptor + bias
+  float threshold = 0;      // a window is a head when its decision value >= threshold
+  std::vector<float> weights;  // kSlbpDims
+};
+
+struct HeadModel {
+  HeadWindowParams window;
+  std::vector<HeadSegment> segments;  // ascending max_tilt_deg; the last one covers the rest
+  std::string provenance;             // how it was made (the trainer's command line and figures)
+
+  // The segment for a view tilt (degrees).
+  [[nodiscard]] const HeadSegment& segment_for(double tilt_deg) const;
+  [[nodiscard]] size_t segment_index(double tilt_deg) const;
+  // weights . descriptor + bias of one 1160-D descriptor.
+  [[nodiscard]] static float decision(const HeadSegment& segment, const float* descriptor);
+
+  // Errors name the file: NotFound (missing), BadInput (not JSON, wrong format or version,
+  // another feature layout, wrong weight count, non-finite values, unordered segments).
+  static Result<HeadModel> load(const std::filesystem::path& file);
+  static Result<HeadModel> parse(const std::string& json_text, const std::string& origin);
+  [[nodiscard]] std::string to_json() const;
+  [[nodiscard]] Status save(const std::filesystem::path& file) const;
+};
+
+// The shipped model: `content/models/head-slbp.json`, looked up from the working directory,
+// then in the source tree this build came from.
+std::filesystem::path default_head_model_path();
+
+// Policy of the detector (VisionConfig section "heads"; the model holds what training decided).
+struct HeadDetectorParams {
+  int stride_px = 2;              // canonical pixels between windows, [1, 8]
+  float threshold_offset = 0;     // added to every segment's threshold: > 0 fewer, surer heads
+  float nms_m = 0.3f;             // heads closer on the floor than this are one head, (0, 2]
+  // A window is only scored when at least this fraction of its central 16 x 16 is foreground:
+  // a head is foreground, and most windows of a region's bounding box are not centred on it.
+  float min_foreground = 0.35f;  // [0, 1]
+  int min_region_px = 40;         // foreground regions smaller than this are not searched
+  // The region's bounding box is grown by this fraction of the window's image size so that
+  // windows can centre on heads at the region's edge.
+  float roi_margin = 0.5f;  // [0, 2]
+};
+[[nodiscard]] Status validate_head_params(const HeadDetectorParams& params);
+
+class HeadDetector {
+public:
+  HeadDetector(HeadModel model, HeadDetectorParams params);
+
+  // Detections in one frame: `gray` CV_8UC1, `clean_mask` the cleaned foreground (0/255) of the
+  // same size. Each detection's image_point is the head's centre, floor where the person
+  // stands (the head's centre mapped at window.head_height_m), box the window in the image,
+  // score in (0, 1).
+  std::vector<Detection> detect(const cv::Mat& gray, const cv::Mat& clean_mask,
+                                const Calibration& calib);
+
+  // The decision value of the window at top_left of an integral's image: the same as
+  // HeadModel::decision on its slbp_descriptor (to float rounding), without building it.
+  static float window_decision(const SlbpIntegral& integral, cv::Point top_left,
+                               const HeadSegment& segment);
+
+  // Windows scored in the last detect() (for the speed figures).
+  [[nodiscard]] int64_t windows_scored() const { return windows_; }
+  [[nodiscard]] const HeadModel& model() const { return model_; }
+  [[nodiscard]] const HeadDetectorParams& params() const { return params_; }
+
+private:
+  struct Candidate {
+    cv::Point2f image;
+    cv::Point2f floor;
+    cv::Rect2f box;
+    float margin;  // decision - threshold
+  };
+  void search_region(const cv::Mat& gray, const cv::Mat& clean_mask, const Calibration& calib,
+                     const cv::Rect& bbox, cv::Point2f centroid);
+
+  HeadModel model_;
+  HeadDetectorParams params_;
+  cv::Mat canon_, canon_fg_, codes_;
+  SlbpIntegral integral_;
+  cv::Mat fg_integral_;
+  std::vector<Candidate> candidates_;
+  int64_t windows_ = 0;
+  cv::Mat labels_, stats_, centroids_;
+};
+
+}  // namespace throng::vision

@@ -1,0 +1,74 @@
+#pragma once
+// Training of the head-and-shoulders detector (head_detector.hpp) on generated patches
+// (head_patches.hpp), one linear SVM per perspective segment, with iterative hard-negative
+// mining as in seed 001 (ALGORITHMS.md §3):
+//   L1 on the positives P and a random subset N1 of the negatives; L_n on P and N_n, the
+//   negatives of a fresh pool that every earlier classifier L1..L_{n-1} scores as positive;
+//   the final linear SVM on P and N1 u ... u N_n.
+// Positives are also used mirrored left to right (the canonical frame's vertical axis is the
+// person's, so a mirror image is another valid person). Each segment's threshold is chosen on
+// a validation set of its own seed (the best F1), and the model is scored on a held-out set of
+// yet another seed, so the figures are not those of the data it was fitted or tuned on.
+// cv::ml::SVM (OpenCV 4.6, C-SVC, linear kernel); same config -> same model.
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+#include "throng/vision/error.hpp"
+#include "throng/vision/head_detector.hpp"
+#include "throng/vision/head_patches.hpp"
+
+namespace throng::vision {
+
+struct HeadTrainConfig {
+  uint64_t seed = 1;
+  // Segment edges, degrees of view tilt: segments [e0, e1), [e1, e2), ...
+  std::vector<float> segment_edges_deg{0, 25, 45, 70};
+  int positives = 2500;          // per segment, before mirroring
+  int initial_negatives = 4000;  // N1, per segment
+  int pool_negatives = 8000;     // each mining round's fresh pool, per segment
+  int max_hard_per_round = 3000;
+  int rounds = 2;                // mining rounds after L1
+  int validation_positives = 600, validation_negatives = 2400;
+  int held_out_positives = 1000, held_out_negatives = 4000;
+  double c = 0.05;               // SVM soft-margin C
+  HeadWindowParams window;
+};
+
+struct PatchScore {
+  int tp = 0, fp = 0, fn = 0, tn = 0;
+  [[nodiscard]] double precision() const { return tp + fp > 0 ? double(tp) / (tp + fp) : 0; }
+  [[nodiscard]] double recall() const { return tp + fn > 0 ? double(tp) / (tp + fn) : 0; }
+  [[nodiscard]] double f1() const {
+    const double p = precision(), r = recall();
+    return p + r > 0 ? 2 * p * r / (p + r) : 0;
+  }
+};
+
+struct SegmentTrainReport {
+  float min_tilt_deg = 0, max_tilt_deg = 0;
+  int positives = 0;                  // mirrored included
+  std::vector<int> negatives_per_round;  // |N1|, |N2|, ...
+  float threshold = 0;
+  PatchScore validation, held_out;
+  std::vector<std::pair<std::string, PatchScore>> held_out_by_kind;  // negatives' kinds: fp/tn
+  double seconds = 0;
+};
+
+struct HeadTrainReport {
+  std::vector<SegmentTrainReport> segments;
+  PatchScore held_out;  // all segments pooled
+};
+
+// The 1160-D descriptor of a kPatchSide patch's central window.
+void patch_descriptor(const cv::Mat& patch, float* out);
+
+// BadInput for a config out of range (counts < 1, edges not ascending in [0, 90]).
+Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainReport* report);
+
+// A segment's decisions on patches: positives at or above threshold are hits.
+PatchScore score_patches(const HeadSegment& segment, const std::vector<cv::Mat>& positives,
+                         const std::vector<cv::Mat>& negatives);
+
+}  // namespace throng::vision

@@ -1,0 +1,348 @@
+#include "throng/vision/head_detector.hpp"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <fstream>
+#include <sstream>
+
+#include <fmt/format.h>
+#include <nlohmann/json.hpp>
+#include <opencv2/imgproc.hpp>
+
+namespace throng::vision {
+
+using nlohmann::json;
+
+namespace {
+
+constexpr const char* kFormat = "throng-head-detector";
+constexpr int kVersion = 1;
+
+// The feature layout this build computes; a model for any other is refused.
+json feature_layout() {
+  return json{{"descriptor", "slbp"}, {"lbp", "8,1"},         {"bins", kSlbpBins},
+              {"window", kSlbpWindow}, {"grids", {2, 4}},      {"normalisation", "l1-sqrt"},
+              {"dims", kSlbpDims}};
+}
+
+Error bad(const std::string& origin, const std::string& why) {
+  return Error{ErrorCode::BadInput, fmt::format("head model {}: {}", origin, why)};
+}
+
+// 6 significant digits: the file stays small and reads back to exactly what it says.
+double rounded(float v) {
+  return std::stod(fmt::format("{:.6g}", v));
+}
+
+// sqrt of a region's bin count (0..256 for a 16 x 16 region).
+const std::array<float, 257>& sqrt_table() {
+  static const std::array<float, 257> table = [] {
+    std::array<float, 257> t{};
+    for (size_t i = 0; i < t.size(); ++i) t[i] = std::sqrt(static_cast<float>(i));
+    return t;
+  }();
+  return table;
+}
+
+}  // namespace
+
+size_t HeadModel::segment_index(double tilt_deg) const {
+  for (size_t i = 0; i + 1 < segments.size(); ++i)
+    if (tilt_deg < segments[i].max_tilt_deg) return i;
+  return segments.empty() ? 0 : segments.size() - 1;
+}
+
+const HeadSegment& HeadModel::segment_for(double tilt_deg) const {
+  return segments.at(segment_index(tilt_deg));
+}
+
+float HeadModel::decision(const HeadSegment& segment, const float* descriptor) {
+  double acc = segment.bias;
+  for (size_t k = 0; k < segment.weights.size(); ++k) acc += segment.weights[k] * descriptor[k];
+  return static_cast<float>(acc);
+}
+
+Result<HeadModel> HeadModel::parse(const std::string& text, const std::string& origin) {
+  json j;
+  try {
+    j = json::parse(text);
+  } catch (const json::exception& e) {
+    return bad(origin, std::string("not JSON: ") + e.what());
+  }
+  try {
+    if (!j.is_object() || j.value("format", "") != kFormat)
+      return bad(origin, fmt::format("not a head detector model (\"format\" is not \"{}\")", kFormat));
+    const int version = j.at("version").get<int>();
+    if (version != kVersion)
+      return bad(origin, fmt::format("version {}, this build reads version {}", version, kVersion));
+    const json& features = j.at("features");
+    if (features != feature_layout()) {
+      return bad(origin, fmt::format("trained for features {}, this build computes {}",
+                                     features.dump(), feature_layout().dump()));
+    }
+    HeadModel m;
+    const json& w = j.at("window");
+    m.window.window_m = w.at("window_m").get<float>();
+    m.window.scale_height_m = w.at("scale_height_m").get<float>();
+    m.window.head_height_m = w.at("head_height_m").get<float>();
+    m.window.body_height_m = w.at("body_height_m").get<float>();
+    m.window.min_axis_px = w.at("min_axis_px").get<float>();
+    if (!(m.window.window_m > 0.05f && m.window.window_m < 5) ||
+        !(m.window.scale_height_m >= 0 && m.window.scale_height_m < 3) ||
+        !(m.window.head_height_m >= 0 && m.window.head_height_m < 3) ||
+        !(m.window.body_height_m > 0 && m.window.body_height_m < 3) ||
+        !(m.window.min_axis_px >= 0)) {
+      return bad(origin, "window parameters out of range: " + w.dump());
+    }
+    m.provenance = j.value("provenance", "");
+    const json& segs = j.at("segments");
+    if (!segs.is_array() || segs.empty()) return bad(origin, "no segments");
+    float previous = 0;
+    for (const json& s : segs) {
+      HeadSegment seg;
+      seg.max_tilt_deg = s.at("max_tilt_deg").get<float>();
+      seg.bias = s.at("bias").get<float>();
+      seg.threshold = s.at("threshold").get<float>();
+      seg.weights = s.at("weights").get<std::vector<float>>();
+      const size_t i = m.segments.size();
+      if (!(seg.max_tilt_deg > previous && seg.max_tilt_deg <= 90))
+        return bad(origin, fmt::format("segment {}: max_tilt_deg {} not in ({}, 90]", i,
+                                       seg.max_tilt_deg, previous));
+      if (seg.weights.size() != static_cast<size_t>(kSlbpDims))
+        return bad(origin, fmt::format("segment {}: {} weights, the descriptor has {}", i,
+                                       seg.weights.size(), kSlbpDims));
+      const bool finite = std::isfinite(seg.bias) && std::isfinite(seg.threshold) &&
+                          std::all_of(seg.weights.begin(), seg.weights.end(),
+                                      [](float v) { return std::isfinite(v); });
+      if (!finite) return bad(origin, fmt::format("segment {}: non-finite values", i));
+      previous = seg.max_tilt_deg;
+      m.segments.push_back(std::move(seg));
+    }
+    return m;
+  } catch (const json::exception& e) {
+    return bad(origin, std::string("malformed: ") + e.what());
+  }
+}
+
+Result<HeadModel> HeadModel::load(const std::filesystem::path& file) {
+  std::ifstream in(file, std::ios::binary);
+  if (!in) {
+    return Error{ErrorCode::NotFound,
+                 fmt::format("head model {}: cannot open the file", file.string())};
+  }
+  std::stringstream buffer;
+  buffer << in.rdbuf();
+  return parse(buffer.str(), file.string());
+}
+
+std::string HeadModel::to_json() const {
+  json segs = json::array();
+  for (const HeadSegment& s : segments) {
+    json w = json::array();
+    for (float v : s.weights) w.push_back(rounded(v));
+    segs.push_back({{"max_tilt_deg", rounded(s.max_tilt_deg)},
+                    {"bias", rounded(s.bias)},
+                    {"threshold", rounded(s.threshold)},
+                    {"weights", std::move(w)}});
+  }
+  const json j{{"format", kFormat},
+               {"version", kVersion},
+               {"features", feature_layout()},
+               {"window",
+                {{"window_m", rounded(window.window_m)},
+                 {"scale_height_m", rounded(window.scale_height_m)},
+                 {"head_height_m", rounded(window.head_height_m)},
+                 {"body_height_m", rounded(window.body_height_m)},
+                 {"min_axis_px", rounded(window.min_axis_px)}}},
+               {"provenance", provenance},
+               {"segments", std::move(segs)}};
+  return j.dump();
+}
+
+Status HeadModel::save(const std::filesystem::path& file) const {
+  std::ofstream out(file, std::ios::binary | std::ios::trunc);
+  if (!out) return Error{ErrorCode::Io, fmt::format("head model {}: cannot write", file.string())};
+  out << to_json() << "\n";
+  out.close();
+  if (!out) return Error{ErrorCode::Io, fmt::format("head model {}: write failed", file.string())};
+  return Ok{};
+}
+
+std::filesystem::path default_head_model_path() {
+  namespace fs = std::filesystem;
+  const fs::path relative = fs::path("content") / "models" / "head-slbp.json";
+  std::error_code ec;
+  if (fs::exists(relative, ec)) return relative;
+  return fs::path(THRONG_SOURCE_DIR) / relative;
+}
+
+Status validate_head_params(const HeadDetectorParams& p) {
+  auto out_of_range = [](const char* name, double v, const char* range) {
+    return Error{ErrorCode::BadInput, fmt::format("heads.{} {} out of range {}", name, v, range)};
+  };
+  if (p.stride_px < 1 || p.stride_px > 8) return out_of_range("stride_px", p.stride_px, "[1, 8]");
+  if (!(std::abs(p.threshold_offset) <= 10))
+    return out_of_range("threshold_offset", p.threshold_offset, "[-10, 10]");
+  if (!(p.nms_m > 0 && p.nms_m <= 2)) return out_of_range("nms_m", p.nms_m, "(0, 2]");
+  if (!(p.min_foreground >= 0 && p.min_foreground <= 1))
+    return out_of_range("min_foreground", p.min_foreground, "[0, 1]");
+  if (p.min_region_px < 0) return out_of_range("min_region_px", p.min_region_px, ">= 0");
+  if (!(p.roi_margin >= 0 && p.roi_margin <= 2))
+    return out_of_range("roi_margin", p.roi_margin, "[0, 2]");
+  return Ok{};
+}
+
+float HeadDetector::window_decision(const SlbpIntegral& integral, cv::Point top_left,
+                                   const HeadSegment& segment) {
+  // Seed eq. 6 per region, rearranged: w . sqrt(v / (|v|_1 + e)) = (w . sqrt(v)) /
+  // sqrt(|v|_1 + e), with sqrt(v) from a table: no division or sqrt per bin.
+  const auto& sq = sqrt_table();
+  const float* w = segment.weights.data();
+  std::array<int32_t, kSlbpBins> h{};
+  double acc = segment.bias;
+  int region = 0;
+  for (int grid : {2, 4}) {
+    const int side = kSlbpWindow / grid;
+    for (int gy = 0; gy < grid; ++gy) {
+      for (int gx = 0; gx < grid; ++gx, ++region) {
+        integral.histogram(
+            cv::Rect(top_left.x + gx * side, top_left.y + gy * side, side, side), h.data());
+        int l1 = 0;
+        float dot = 0;
+        const float* wr = w + region * kSlbpBins;
+        for (int k = 0; k < kSlbpBins; ++k) {
+          const auto c = static_cast<size_t>(h[static_cast<size_t>(k)]);
+          l1 += h[static_cast<size_t>(k)];
+          dot += wr[k] * sq[c];
+        }
+        if (l1 > 0) acc += dot / std::sqrt(static_cast<double>(l1) + 1e-6);
+      }
+    }
+  }
+  return static_cast<float>(acc);
+}
+
+HeadDetector::HeadDetector(HeadModel model, HeadDetectorParams params)
+    : model_(std::move(model)), params_(params) {}
+
+std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& clean_mask,
+                                            const Calibration& calib) {
+  candidates_.clear();
+  windows_ = 0;
+  if (gray.empty() || gray.type() != CV_8UC1 || clean_mask.size() != gray.size() ||
+      clean_mask.type() != CV_8UC1 || model_.segments.empty()) {
+    return {};
+  }
+  const int n = cv::connectedComponentsWithStats(clean_mask, labels_, stats_, centroids_, 8, CV_32S);
+  for (int i = 1; i < n; ++i) {
+    if (stats_.at<int>(i, cv::CC_STAT_AREA) < params_.min_region_px) continue;
+    const cv::Rect bbox(stats_.at<int>(i, cv::CC_STAT_LEFT), stats_.at<int>(i, cv::CC_STAT_TOP),
+                        stats_.at<int>(i, cv::CC_STAT_WIDTH), stats_.at<int>(i, cv::CC_STAT_HEIGHT));
+    const cv::Point2f centroid(static_cast<float>(centroids_.at<double>(i, 0)),
+                               static_cast<float>(centroids_.at<double>(i, 1)));
+    search_region(gray, clean_mask, calib, bbox, centroid);
+  }
+
+  // Non-maximum suppression on the floor, best first (ties: image order, for determinism).
+  std::sort(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.margin != b.margin) return a.margin > b.margin;
+    if (a.image.y != b.image.y) return a.image.y < b.image.y;
+    return a.image.x < b.image.x;
+  });
+  std::vector<Detection> out;
+  const float r2 = params_.nms_m * params_.nms_m;
+  for (const Candidate& c : candidates_) {
+    const bool suppressed = std::any_of(out.begin(), out.end(), [&](const Detection& d) {
+      const cv::Point2f delta = d.floor - c.floor;
+      return delta.dot(delta) < r2;
+    });
+    if (suppressed) continue;
+    Detection d;
+    d.box = c.box;
+    d.image_point = c.image;
+    d.floor = c.floor;
+    d.score = 1.0f / (1.0f + std::exp(-c.margin));
+    out.push_back(d);
+  }
+  return out;
+}
+
+void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
+                                 const Calibration& calib, const cv::Rect& bbox,
+                                 cv::Point2f centroid) {
+  const HeadWindowParams& win = model_.window;
+  // Where the region's people roughly stand: its centroid seen at chest height.
+  const cv::Point2f floor = calib.image_to_floor(centroid, 0.75f * win.head_height_m);
+  if (!std::isfinite(floor.x) || !std::isfinite(floor.y)) return;
+  const HeadSegment& seg = model_.segment_for(view_tilt_deg(calib, floor, win));
+  const float threshold = seg.threshold + params_.threshold_offset;
+
+  // The region's box, grown so windows can centre on heads at its edge, in canonical pixels.
+  cv::Matx23d a = canonical_transform(calib, floor, centroid, {0, 0}, win);
+  const double scale = std::hypot(a(0, 0), a(1, 0));  // canonical px per image px
+  if (!(scale > 0) || !std::isfinite(scale)) return;
+  const double grow = params_.roi_margin * kSlbpWindow / scale;
+  const double x0 = bbox.x - grow, y0 = bbox.y - grow;
+  const double x1 = bbox.x + bbox.width + grow, y1 = bbox.y + bbox.height + grow;
+  double cmin_x = 1e30, cmin_y = 1e30, cmax_x = -1e30, cmax_y = -1e30;
+  for (const cv::Point2d p : {cv::Point2d(x0, y0), cv::Point2d(x1, y0), cv::Point2d(x0, y1),
+                              cv::Point2d(x1, y1)}) {
+    const double cx = a(0, 0) * p.x + a(0, 1) * p.y + a(0, 2);
+    const double cy = a(1, 0) * p.x + a(1, 1) * p.y + a(1, 2);
+    cmin_x = std::min(cmin_x, cx), cmax_x = std::max(cmax_x, cx);
+    cmin_y = std::min(cmin_y, cy), cmax_y = std::max(cmax_y, cy);
+  }
+  // A region larger than a crowd of 8 x 8 heads is not one group of people: search its centre.
+  constexpr double kMaxSide = 8.0 * kSlbpWindow;
+  const double half_w = std::min(cmax_x - cmin_x, kMaxSide) / 2 + 1;
+  const double half_h = std::min(cmax_y - cmin_y, kMaxSide) / 2 + 1;
+  const double mid_x = (cmin_x + cmax_x) / 2, mid_y = (cmin_y + cmax_y) / 2;
+  const cv::Size size(static_cast<int>(std::ceil(2 * half_w)), static_cast<int>(std::ceil(2 * half_h)));
+  if (size.width < kSlbpWindow + 2 || size.height < kSlbpWindow + 2) return;
+  a(0, 2) += half_w - mid_x;
+  a(1, 2) += half_h - mid_y;
+  cv::warpAffine(gray, canon_, a, size, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
+  cv::warpAffine(clean_mask, canon_fg_, a, size, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
+  lbp_codes(canon_, codes_);
+  integral_.build(codes_);
+  cv::integral(canon_fg_, fg_integral_, CV_32S);
+
+  cv::Matx23d to_image;
+  cv::invertAffineTransform(a, to_image);
+  auto map_back = [&](double cx, double cy) {
+    return cv::Point2f(static_cast<float>(to_image(0, 0) * cx + to_image(0, 1) * cy + to_image(0, 2)),
+                       static_cast<float>(to_image(1, 0) * cx + to_image(1, 1) * cy + to_image(1, 2)));
+  };
+
+  constexpr int kCentre = kSlbpWindow / 2, kQuarter = kSlbpWindow / 4;
+  const int min_fg = static_cast<int>(std::ceil(params_.min_foreground * 255.0 * kCentre * kCentre));
+  for (int y = 1; y + kSlbpWindow + 1 <= size.height; y += params_.stride_px) {
+    for (int x = 1; x + kSlbpWindow + 1 <= size.width; x += params_.stride_px) {
+      const int fx = x + kQuarter, fy = y + kQuarter;
+      const int fg = fg_integral_.at<int32_t>(fy + kCentre, fx + kCentre) -
+                     fg_integral_.at<int32_t>(fy, fx + kCentre) -
+                     fg_integral_.at<int32_t>(fy + kCentre, fx) + fg_integral_.at<int32_t>(fy, fx);
+      if (fg < min_fg || fg == 0) continue;
+      ++windows_;
+      const float margin = window_decision(integral_, {x, y}, seg) - threshold;
+      if (margin < 0) continue;
+      Candidate c;
+      c.image = map_back(x + kCentre, y + kCentre);
+      c.floor = calib.image_to_floor(c.image, win.head_height_m);
+      if (!std::isfinite(c.floor.x) || !std::isfinite(c.floor.y)) continue;
+      float bx0 = 1e30f, by0 = 1e30f, bx1 = -1e30f, by1 = -1e30f;
+      for (const cv::Point2f p : {map_back(x, y), map_back(x + kSlbpWindow, y),
+                                  map_back(x, y + kSlbpWindow),
+                                  map_back(x + kSlbpWindow, y + kSlbpWindow)}) {
+        bx0 = std::min(bx0, p.x), bx1 = std::max(bx1, p.x);
+        by0 = std::min(by0, p.y), by1 = std::max(by1, p.y);
+      }
+      c.box = cv::Rect2f(bx0, by0, bx1 - bx0, by1 - by0);
+      c.margin = margin;
+      candidates_.push_back(c);
+    }
+  }
+}
+
+}  // namespace throng::vision

@@ -1,0 +1,272 @@
+#include "throng/vision/head_training.hpp"
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <numeric>
+
+#include <fmt/format.h>
+#include <opencv2/core.hpp>
+#include <opencv2/ml.hpp>
+#include <spdlog/spdlog.h>
+
+namespace throng::vision {
+
+namespace {
+
+// Independent seeds for each segment's sets: one draw of the generator never shifts another.
+uint64_t mix(uint64_t seed, uint64_t a, uint64_t b) {
+  uint64_t z = seed ^ (a * 0x9e3779b97f4a7c15ULL) ^ (b * 0xc2b2ae3d27d4eb4fULL);
+  z = (z ^ (z >> 30)) * 0xbf58476d1ce4e5b9ULL;
+  z = (z ^ (z >> 27)) * 0x94d049bb133111ebULL;
+  return z ^ (z >> 31);
+}
+
+enum SetKind : uint64_t { kTrain = 1, kPool = 2, kValidation = 100, kHeldOut = 200 };
+
+cv::Mat descriptors(const std::vector<cv::Mat>& patches, bool mirrored) {
+  cv::Mat out(static_cast<int>(patches.size() * (mirrored ? 2 : 1)), kSlbpDims, CV_32F);
+  cv::Mat flipped;
+  int row = 0;
+  for (const cv::Mat& p : patches) {
+    patch_descriptor(p, out.ptr<float>(row++));
+    if (mirrored) {
+      cv::flip(p, flipped, 1);
+      patch_descriptor(flipped, out.ptr<float>(row++));
+    }
+  }
+  return out;
+}
+
+struct Linear {
+  std::vector<float> w;
+  float b = 0;
+  [[nodiscard]] float decision(const float* x) const {
+    double acc = b;
+    for (size_t k = 0; k < w.size(); ++k) acc += w[k] * x[k];
+    return static_cast<float>(acc);
+  }
+};
+
+// A linear C-SVC on positives (label +1) and negatives (-1), as w . x + b.
+Linear train_linear(const cv::Mat& pos, const cv::Mat& neg, double c) {
+  cv::Mat samples;
+  cv::vconcat(pos, neg, samples);
+  cv::Mat labels(samples.rows, 1, CV_32S, cv::Scalar(-1));
+  labels.rowRange(0, pos.rows).setTo(1);
+  auto svm = cv::ml::SVM::create();
+  svm->setType(cv::ml::SVM::C_SVC);
+  svm->setKernel(cv::ml::SVM::LINEAR);
+  svm->setC(c);
+  svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER + cv::TermCriteria::EPS,
+                                        100000, 1e-4));
+  svm->train(cv::ml::TrainData::create(samples, cv::ml::ROW_SAMPLE, labels));
+  // A linear SVM's support vectors come compressed into one (OpenCV 4.x): decision
+  // = alpha * (sv . x) - rho.
+  const cv::Mat sv = svm->getSupportVectors();
+  cv::Mat alpha, idx;
+  const double rho = svm->getDecisionFunction(0, alpha, idx);
+  const double a = alpha.at<double>(0);
+  Linear l;
+  l.w.resize(kSlbpDims);
+  for (int k = 0; k < kSlbpDims; ++k) l.w[static_cast<size_t>(k)] = static_cast<float>(a * sv.at<float>(0, k));
+  l.b = static_cast<float>(-rho);
+  // OpenCV orders the classes by label, so which side is positive depends on its internals:
+  // take the orientation under which the positives score higher.
+  double mp = 0, mn = 0;
+  for (int r = 0; r < pos.rows; ++r) mp += l.decision(pos.ptr<float>(r));
+  for (int r = 0; r < neg.rows; ++r) mn += l.decision(neg.ptr<float>(r));
+  if (mp / std::max(1, pos.rows) < mn / std::max(1, neg.rows)) {
+    for (float& v : l.w) v = -v;
+    l.b = -l.b;
+  }
+  return l;
+}
+
+PatchScore score_rows(const HeadSegment& s, const cv::Mat& pos, const cv::Mat& neg) {
+  PatchScore score;
+  for (int r = 0; r < pos.rows; ++r)
+    (HeadModel::decision(s, pos.ptr<float>(r)) >= s.threshold ? score.tp : score.fn) += 1;
+  for (int r = 0; r < neg.rows; ++r)
+    (HeadModel::decision(s, neg.ptr<float>(r)) >= s.threshold ? score.fp : score.tn) += 1;
+  return score;
+}
+
+// The threshold with the best F1 on (pos, neg); ties: the higher (fewer false positives).
+float best_threshold(const HeadSegment& s, const cv::Mat& pos, const cv::Mat& neg) {
+  std::vector<std::pair<float, bool>> d;
+  for (int r = 0; r < pos.rows; ++r) d.emplace_back(HeadModel::decision(s, pos.ptr<float>(r)), true);
+  for (int r = 0; r < neg.rows; ++r) d.emplace_back(HeadModel::decision(s, neg.ptr<float>(r)), false);
+  std::sort(d.begin(), d.end(), [](auto& a, auto& b) { return a.first > b.first; });
+  int tp = 0, fp = 0;
+  double best_f1 = -1;
+  float best = 0;
+  for (size_t i = 0; i < d.size(); ++i) {
+    (d[i].second ? tp : fp) += 1;
+    if (i + 1 < d.size() && d[i + 1].first == d[i].first) continue;
+    const double f1 = 2.0 * tp / (2.0 * tp + fp + (pos.rows - tp));
+    if (f1 > best_f1) {
+      best_f1 = f1;
+      // Halfway to the next lower decision value, so that small numeric differences
+      // between the trainer and the detector's fast path do not flip a sample.
+      best = i + 1 < d.size() ? 0.5f * (d[i].first + d[i + 1].first) : d[i].first - 1e-3f;
+    }
+  }
+  return best;
+}
+
+Status validate(const HeadTrainConfig& c) {
+  auto bad = [](const std::string& why) { return Error{ErrorCode::BadInput, "train: " + why}; };
+  if (c.segment_edges_deg.size() < 2) return bad("at least two segment edges");
+  for (size_t i = 0; i < c.segment_edges_deg.size(); ++i) {
+    const float e = c.segment_edges_deg[i];
+    if (!(e >= 0 && e <= 90) || (i > 0 && !(e > c.segment_edges_deg[i - 1])))
+      return bad("segment edges must ascend within [0, 90]");
+  }
+  if (c.positives < 1 || c.initial_negatives < 1 || c.pool_negatives < 0 || c.rounds < 0 ||
+      c.max_hard_per_round < 0 || c.validation_positives < 1 || c.validation_negatives < 1 ||
+      c.held_out_positives < 1 || c.held_out_negatives < 1)
+    return bad("sample counts must be positive (rounds, pool may be 0)");
+  if (!(c.c > 0)) return bad("C must be positive");
+  return Ok{};
+}
+
+PatchSet make_set(const HeadTrainConfig& c, size_t segment, uint64_t kind, int round, int pos,
+                  int neg) {
+  PatchSetConfig p;
+  p.seed = mix(c.seed, segment + 1, kind + static_cast<uint64_t>(round));
+  p.positives = pos;
+  p.negatives = neg;
+  p.min_tilt_deg = c.segment_edges_deg[segment];
+  p.max_tilt_deg = c.segment_edges_deg[segment + 1];
+  p.window = c.window;
+  return generate_patches(p);
+}
+
+}  // namespace
+
+void patch_descriptor(const cv::Mat& patch, float* out) {
+  CV_Assert(patch.type() == CV_8UC1 && patch.rows == kPatchSide && patch.cols == kPatchSide);
+  cv::Mat codes;
+  lbp_codes(patch, codes);
+  const SlbpIntegral integral(codes);
+  slbp_descriptor(integral, {kPatchMargin, kPatchMargin}, out);
+}
+
+PatchScore score_patches(const HeadSegment& segment, const std::vector<cv::Mat>& positives,
+                         const std::vector<cv::Mat>& negatives) {
+  return score_rows(segment, descriptors(positives, false), descriptors(negatives, false));
+}
+
+Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainReport* report) {
+  if (Status ok = validate(config); !ok) return ok.error();
+  HeadModel model;
+  model.window = config.window;
+  HeadTrainReport local;
+  HeadTrainReport& rep = report ? *report : local;
+  rep = {};
+  for (size_t s = 0; s + 1 < config.segment_edges_deg.size(); ++s) {
+    const auto start = std::chrono::steady_clock::now();
+    SegmentTrainReport sr;
+    sr.min_tilt_deg = config.segment_edges_deg[s];
+    sr.max_tilt_deg = config.segment_edges_deg[s + 1];
+    const PatchSet train = make_set(config, s, kTrain, 0, config.positives, config.initial_negatives);
+    const cv::Mat pos = descriptors(train.positives, true);
+    cv::Mat neg = descriptors(train.negatives, false);
+    sr.positives = pos.rows;
+    sr.negatives_per_round.push_back(neg.rows);
+    std::vector<Linear> stages{train_linear(pos, neg, config.c)};
+    for (int round = 1; round <= config.rounds && config.pool_negatives > 0; ++round) {
+      const PatchSet pool = make_set(config, s, kPool, round, 1, config.pool_negatives);
+      const cv::Mat cand = descriptors(pool.negatives, false);
+      // N_n: what every earlier classifier takes for a head, hardest first.
+      std::vector<std::pair<float, int>> hard;
+      for (int r = 0; r < cand.rows; ++r) {
+        float least = 1e30f;
+        bool all = true;
+        for (const Linear& l : stages) {
+          const float d = l.decision(cand.ptr<float>(r));
+          least = std::min(least, d);
+          if (d < 0) {
+            all = false;
+            break;
+          }
+        }
+        if (all) hard.emplace_back(least, r);
+      }
+      std::sort(hard.begin(), hard.end(), [](auto& a, auto& b) {
+        return a.first != b.first ? a.first > b.first : a.second < b.second;
+      });
+      if (hard.size() > static_cast<size_t>(config.max_hard_per_round))
+        hard.resize(static_cast<size_t>(config.max_hard_per_round));
+      sr.negatives_per_round.push_back(static_cast<int>(hard.size()));
+      if (hard.empty()) break;
+      cv::Mat rows(static_cast<int>(hard.size()), kSlbpDims, CV_32F);
+      for (size_t i = 0; i < hard.size(); ++i) cand.row(hard[i].second).copyTo(rows.row(static_cast<int>(i)));
+      cv::Mat merged;
+      cv::vconcat(neg, rows, merged);
+      neg = merged;
+      // L_n on P and N_n (the cascade's next stage), then the final one on P and every N.
+      stages.push_back(train_linear(pos, rows, config.c));
+    }
+    const Linear final_stage = stages.size() > 1 ? train_linear(pos, neg, config.c) : stages[0];
+
+    HeadSegment seg;
+    seg.max_tilt_deg = s + 2 == config.segment_edges_deg.size() ? 90.0f : sr.max_tilt_deg;
+    seg.bias = final_stage.b;
+    seg.weights = final_stage.w;
+    // Round-trip through the file's precision before tuning, so the shipped model is the one
+    // that was scored.
+    {
+      HeadModel tmp;
+      tmp.window = config.window;
+      tmp.segments.push_back(seg);
+      auto back = HeadModel::parse(tmp.to_json(), "(in memory)");
+      if (!back) return back.error();
+      seg = back->segments[0];
+    }
+    const PatchSet val = make_set(config, s, kValidation, 0, config.validation_positives,
+                                  config.validation_negatives);
+    const cv::Mat vpos = descriptors(val.positives, false), vneg = descriptors(val.negatives, false);
+    seg.threshold = best_threshold(seg, vpos, vneg);
+    {
+      HeadModel tmp;
+      tmp.window = config.window;
+      tmp.segments.push_back(seg);
+      seg = HeadModel::parse(tmp.to_json(), "(in memory)")->segments[0];
+    }
+    sr.threshold = seg.threshold;
+    sr.validation = score_rows(seg, vpos, vneg);
+
+    const PatchSet held = make_set(config, s, kHeldOut, 0, config.held_out_positives,
+                                   config.held_out_negatives);
+    const cv::Mat hpos = descriptors(held.positives, false), hneg = descriptors(held.negatives, false);
+    sr.held_out = score_rows(seg, hpos, hneg);
+    for (size_t r = 0; r < held.negatives.size(); ++r) {
+      const std::string kind = negative_kind_name(held.negative_kinds[r]);
+      auto it = std::find_if(sr.held_out_by_kind.begin(), sr.held_out_by_kind.end(),
+                             [&](auto& e) { return e.first == kind; });
+      if (it == sr.held_out_by_kind.end()) {
+        sr.held_out_by_kind.emplace_back(kind, PatchScore{});
+        it = std::prev(sr.held_out_by_kind.end());
+      }
+      (HeadModel::decision(seg, hneg.ptr<float>(static_cast<int>(r))) >= seg.threshold ? it->second.fp
+                                                                                        : it->second.tn) += 1;
+    }
+    rep.held_out.tp += sr.held_out.tp;
+    rep.held_out.fp += sr.held_out.fp;
+    rep.held_out.fn += sr.held_out.fn;
+    rep.held_out.tn += sr.held_out.tn;
+    sr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    spdlog::info("segment [{}, {}) deg: {} positives, negatives per round {}, threshold {:.3f}, "
+                 "held-out precision {:.4f} recall {:.4f} ({:.1f} s)",
+                 sr.min_tilt_deg, sr.max_tilt_deg, sr.positives,
+                 fmt::join(sr.negatives_per_round, "/"), sr.threshold, sr.held_out.precision(),
+                 sr.held_out.recall(), sr.seconds);
+    model.segments.push_back(std::move(seg));
+    rep.segments.push_back(std::move(sr));
+  }
+  return model;
+}
+
+}  // namespace throng::vision

@@ -1,0 +1,4 @@
+# The S-LBP/SVM head detector: model file, window scoring, canonical frame, start-up checks.
+throng_test(throng_vision_heads_tests LABEL unit
+  SOURCES unit/vision_heads_test.cpp
+  LIBS throng::vision nlohmann_json::nlohmann_json)
