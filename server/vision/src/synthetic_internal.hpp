@@ -163,6 +163,10 @@ private:
 
 SyntheticConfig clamp_synthetic_config(SyntheticConfig config);
 
+// A random person's build and looks (the synthetic camera's people; also the training patches
+// of the head detector, head_patches.cpp).
+Appearance random_appearance(Rng& rng);
+
 cv::Mat render_floor(const Camera& cam, uint64_t seed);
 cv::Mat make_noise_tile(int width, int height, double sigma, uint64_t seed);
 // A person's shadow on the floor, as alpha around the feet's pixel: the floor is imaged at one

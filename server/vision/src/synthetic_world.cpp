@@ -98,34 +98,38 @@ World::World(const SyntheticConfig& config, const Camera& cam)
   }
 }
 
-Appearance World::random_look() {
+Appearance random_appearance(Rng& rng) {
   Appearance a;
-  a.height = std::clamp(1.72 + 0.09 * rng_.gauss(), 1.55, 1.95);
+  a.height = std::clamp(1.72 + 0.09 * rng.gauss(), 1.55, 1.95);
   a.shoulder =
-      std::clamp(0.38 + (a.height - 1.55) / 0.4 * 0.09 + rng_.uniform(-0.02, 0.05), 0.38, 0.52);
-  a.hip = a.shoulder * rng_.uniform(0.72, 0.85);
-  a.depth = rng_.uniform(0.21, 0.28);
-  a.head_len = rng_.uniform(0.185, 0.21);
-  a.head_wid = rng_.uniform(0.145, 0.165);
-  const double tone = rng_.uniform();
+      std::clamp(0.38 + (a.height - 1.55) / 0.4 * 0.09 + rng.uniform(-0.02, 0.05), 0.38, 0.52);
+  a.hip = a.shoulder * rng.uniform(0.72, 0.85);
+  a.depth = rng.uniform(0.21, 0.28);
+  a.head_len = rng.uniform(0.185, 0.21);
+  a.head_wid = rng.uniform(0.145, 0.165);
+  const double tone = rng.uniform();
   const cv::Vec3f dark(45, 62, 100), light(165, 190, 232);
-  a.skin = jitter(rng_, dark + (light - dark) * static_cast<float>(tone), 0.05);
-  a.hair = jitter(rng_, pick(rng_, kHair, std::size(kHair)), 0.12);
-  a.bald = rng_.chance(0.05);
-  const double hat = rng_.uniform();
+  a.skin = jitter(rng, dark + (light - dark) * static_cast<float>(tone), 0.05);
+  a.hair = jitter(rng, pick(rng, kHair, std::size(kHair)), 0.12);
+  a.bald = rng.chance(0.05);
+  const double hat = rng.uniform();
   a.hat = hat < 0.08 ? 1 : (hat < 0.15 ? 2 : 0);
-  a.long_hair = rng_.chance(0.25);
-  a.short_sleeves = rng_.chance(0.3);
-  a.backpack = rng_.chance(0.2);
-  const double pat = rng_.uniform();
+  a.long_hair = rng.chance(0.25);
+  a.short_sleeves = rng.chance(0.3);
+  a.backpack = rng.chance(0.2);
+  const double pat = rng.uniform();
   a.pattern = pat < 0.7 ? 0 : (pat < 0.88 ? 1 : 2);
-  a.stripes = static_cast<float>(rng_.uniform(5, 12));
-  a.shirt = jitter(rng_, pick(rng_, kClothes, std::size(kClothes)), 0.15);
-  a.shirt2 = jitter(rng_, pick(rng_, kClothes, std::size(kClothes)), 0.15);
-  a.trousers = jitter(rng_, pick(rng_, kTrousers, std::size(kTrousers)), 0.12);
-  a.shoes = jitter(rng_, pick(rng_, kShoes, std::size(kShoes)), 0.1);
-  a.extra = jitter(rng_, pick(rng_, kClothes, std::size(kClothes)), 0.15);
+  a.stripes = static_cast<float>(rng.uniform(5, 12));
+  a.shirt = jitter(rng, pick(rng, kClothes, std::size(kClothes)), 0.15);
+  a.shirt2 = jitter(rng, pick(rng, kClothes, std::size(kClothes)), 0.15);
+  a.trousers = jitter(rng, pick(rng, kTrousers, std::size(kTrousers)), 0.12);
+  a.shoes = jitter(rng, pick(rng, kShoes, std::size(kShoes)), 0.1);
+  a.extra = jitter(rng, pick(rng, kClothes, std::size(kClothes)), 0.15);
   return a;
+}
+
+Appearance World::random_look() {
+  return random_appearance(rng_);
 }
 
 // A new group (new ids, new looks) on a straight path between two edges of the scene; with
