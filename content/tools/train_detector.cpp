@@ -47,6 +47,11 @@ int main(int argc, char** argv) {
   app.add_option("--held-out-negatives", config.held_out_negatives);
   app.add_option("--c", config.c, "SVM soft-margin C");
   app.add_option("--window-m", config.window.window_m, "Window side at shoulder height, metres");
+  app.add_option("--footage-clips", config.footage_clips,
+                 "Synthetic-camera clips mined per set (0: generated patches only)");
+  app.add_option("--footage-frames", config.footage_frames, "Frames used per clip");
+  app.add_option("--footage-negatives", config.footage_negatives_per_frame,
+                 "Negative windows per footage frame");
   app.add_option("--report", report_file, "Write the training figures as JSON");
   app.add_option("--mosaic", mosaic_dir, "Write mosaics of the first segment's patches (PNG)");
   bool quiet = false;

@@ -1,13 +1,15 @@
 // throng-bench-vision: the whole vision stage per 640x480 frame of the synthetic camera with
-// 15 people (codebook + auxiliary codebook, clean-up and blobs, Lucas-Kanade + Kalman
-// tracker), 1 and 2 background threads, and the background models alone on the same frames:
-// the codebook against OpenCV's MOG2 and KNN. Frames are rendered before timing; every model
+// 15 people (codebook + auxiliary codebook, clean-up, detection by the S-LBP/SVM head detector
+// or by blobs, Lucas-Kanade + Kalman tracker), 1 and 2 background threads; the head detector
+// alone over the regions of interest of the same frames; and the background models alone: the
+// codebook against OpenCV's MOG2 and KNN. Frames are rendered before timing; every model
 // first sees the 100 training frames, then 200 frames are timed in a loop.
 // Run: throng-bench-vision --benchmark_repetitions=3 --benchmark_report_aggregates_only=true
 #include <benchmark/benchmark.h>
 
 #include <vector>
 
+#include <opencv2/imgproc.hpp>
 #include <opencv2/video/background_segm.hpp>
 
 #include "throng/vision/pipeline.hpp"
@@ -39,6 +41,8 @@ void BM_VisionStage(benchmark::State& state) {
   const Footage& f = footage();
   tv::VisionConfig config;
   config.threads = static_cast<int>(state.range(0));
+  config.detector = state.range(1) ? "slbp" : "blobs";
+  state.SetLabel(config.detector);
   auto pipeline = tv::Pipeline::create(f.calibration, config, f.frames[0].image.size());
   if (!pipeline) {
     state.SkipWithError(pipeline.error().message.c_str());
@@ -60,7 +64,47 @@ void BM_VisionStage(benchmark::State& state) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
   state.counters["tracks"] = tracks / static_cast<double>(state.iterations());
 }
-BENCHMARK(BM_VisionStage)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_VisionStage)
+    ->Args({1, 1})
+    ->Args({2, 1})
+    ->Args({1, 0})
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime();
+
+// The head detector alone on one core: the pipeline (untimed) gives each frame's cleaned
+// foreground, then detect() searches its regions.
+void BM_HeadDetection(benchmark::State& state) {
+  const Footage& f = footage();
+  tv::VisionConfig config;
+  auto pipeline = tv::Pipeline::create(f.calibration, config, f.frames[0].image.size());
+  if (!pipeline) {
+    state.SkipWithError(pipeline.error().message.c_str());
+    return;
+  }
+  tv::HeadDetector detector = *pipeline->head_detector();
+  for (size_t i = 0; i < kTraining; ++i) (void)pipeline->process(f.frames[i]);
+  // Foregrounds and grey images of the timed frames, made before timing.
+  std::vector<cv::Mat> grays, masks;
+  for (size_t i = kTraining; i < f.frames.size(); ++i) {
+    (void)pipeline->process(f.frames[i]);
+    masks.push_back(pipeline->foreground().clone());
+    cv::Mat g;
+    cv::cvtColor(f.frames[i].image, g, cv::COLOR_BGR2GRAY);
+    grays.push_back(g);
+  }
+  size_t i = 0;
+  double heads = 0, windows = 0;
+  for (auto _ : state) {
+    auto d = detector.detect(grays[i], masks[i], f.calibration);
+    benchmark::DoNotOptimize(d);
+    heads += static_cast<double>(d.size());
+    windows += static_cast<double>(detector.windows_scored());
+    if (++i == grays.size()) i = 0;
+  }
+  state.counters["heads"] = heads / static_cast<double>(state.iterations());
+  state.counters["windows"] = windows / static_cast<double>(state.iterations());
+}
+BENCHMARK(BM_HeadDetection)->Unit(benchmark::kMillisecond)->UseRealTime();
 
 void BM_Codebook(benchmark::State& state) {
   const Footage& f = footage();

@@ -128,6 +128,19 @@ TEST(HeadDetector, FastWindowScoreEqualsTheDescriptorsDecision) {
     const float fast = tv::HeadDetector::window_decision(integral, at, m.segments[0]);
     EXPECT_NEAR(fast, slow, 1e-3f * (1 + std::abs(slow))) << at;
   }
+  // Cell histograms on lattices of 1, 2 and 4 pixels give the same decisions.
+  for (int stride : {1, 2, 4}) {
+    tv::SlbpCells cells;
+    cells.build(codes, stride);
+    for (const cv::Point at : {cv::Point(0, 0), cv::Point(8, 12), cv::Point(88, 56)}) {
+      if (at.x % stride || at.y % stride) continue;
+      tv::slbp_descriptor(integral, at, desc.data());
+      const float slow = tv::HeadModel::decision(m.segments[0], desc.data());
+      EXPECT_NEAR(tv::HeadDetector::window_decision(cells, at, m.segments[0]), slow,
+                  1e-3f * (1 + std::abs(slow)))
+          << at << " stride " << stride;
+    }
+  }
 }
 
 TEST(HeadWindow, CanonicalTransformScalesAndTurnsThePersonUp) {
@@ -165,6 +178,8 @@ TEST(HeadDetector, ValidatesItsParams) {
   tv::HeadDetectorParams p;
   EXPECT_TRUE(tv::validate_head_params(p));
   p.stride_px = 0;
+  EXPECT_FALSE(tv::validate_head_params(p));
+  p.stride_px = 3;  // not a divisor of the 8-pixel cell
   EXPECT_FALSE(tv::validate_head_params(p));
   p = {};
   p.nms_m = 0;

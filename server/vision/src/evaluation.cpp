@@ -311,8 +311,8 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     variants.back().opencv = cv::createBackgroundSubtractorKNN();
     variants.back().tracker.emplace(options.config.tracker, calibration);
     if (const auto& main_heads = variants.front().pipeline->head_detector()) {
-      variants[1].heads.emplace(main_heads->model(), main_heads->params());
-      variants[2].heads.emplace(main_heads->model(), main_heads->params());
+      variants[1].heads.emplace(main_heads->model(), main_heads->params(), options.config.blobs);
+      variants[2].heads.emplace(main_heads->model(), main_heads->params(), options.config.blobs);
     }
   }
 

@@ -4,6 +4,7 @@
 #include <array>
 #include <cmath>
 #include <fstream>
+#include <limits>
 #include <sstream>
 
 #include <fmt/format.h>
@@ -181,13 +182,17 @@ Status validate_head_params(const HeadDetectorParams& p) {
   auto out_of_range = [](const char* name, double v, const char* range) {
     return Error{ErrorCode::BadInput, fmt::format("heads.{} {} out of range {}", name, v, range)};
   };
-  if (p.stride_px < 1 || p.stride_px > 8) return out_of_range("stride_px", p.stride_px, "[1, 8]");
+  if (p.stride_px < 1 || p.stride_px > 8 || 8 % p.stride_px != 0)
+    return out_of_range("stride_px", p.stride_px, "{1, 2, 4, 8}");
   if (!(std::abs(p.threshold_offset) <= 10))
     return out_of_range("threshold_offset", p.threshold_offset, "[-10, 10]");
   if (!(p.nms_m > 0 && p.nms_m <= 2)) return out_of_range("nms_m", p.nms_m, "(0, 2]");
   if (!(p.min_foreground >= 0 && p.min_foreground <= 1))
     return out_of_range("min_foreground", p.min_foreground, "[0, 1]");
   if (p.min_region_px < 0) return out_of_range("min_region_px", p.min_region_px, ">= 0");
+  if (p.extra_per_region < 0 || p.extra_per_region > 8)
+    return out_of_range("extra_per_region", p.extra_per_region, "[0, 8]");
+  if (!(p.coarse_slack <= 10)) return out_of_range("coarse_slack", p.coarse_slack, "<= 10");
   if (!(p.roi_margin >= 0 && p.roi_margin <= 2))
     return out_of_range("roi_margin", p.roi_margin, "[0, 2]");
   return Ok{};
@@ -223,8 +228,74 @@ float HeadDetector::window_decision(const SlbpIntegral& integral, cv::Point top_
   return static_cast<float>(acc);
 }
 
-HeadDetector::HeadDetector(HeadModel model, HeadDetectorParams params)
-    : model_(std::move(model)), params_(params) {}
+float HeadDetector::window_decision(const SlbpCells& cells, cv::Point top_left,
+                                   const HeadSegment& segment) {
+  const auto& sq = sqrt_table();
+  const float* w = segment.weights.data();
+  constexpr int kCell = SlbpCells::kCell;
+  const uint8_t* cell[4][4];
+  for (int gy = 0; gy < 4; ++gy)
+    for (int gx = 0; gx < 4; ++gx)
+      cell[gy][gx] = cells.cell(top_left.x + gx * kCell, top_left.y + gy * kCell);
+  double acc = segment.bias;
+  // 2 x 2 regions of 16 x 16 (regions 0-3): four cells each.
+  for (int ry = 0; ry < 2; ++ry) {
+    for (int rx = 0; rx < 2; ++rx) {
+      const uint8_t* a = cell[2 * ry][2 * rx];
+      const uint8_t* b = cell[2 * ry][2 * rx + 1];
+      const uint8_t* c = cell[2 * ry + 1][2 * rx];
+      const uint8_t* d = cell[2 * ry + 1][2 * rx + 1];
+      const float* wr = w + (ry * 2 + rx) * kSlbpBins;
+      int l1 = 0;
+      float dot = 0;
+      for (int k = 0; k < kSlbpBins; ++k) {
+        const int v = a[k] + b[k] + c[k] + d[k];
+        l1 += v;
+        dot += wr[k] * sq[static_cast<size_t>(v)];
+      }
+      if (l1 > 0) acc += dot / std::sqrt(static_cast<double>(l1) + 1e-6);
+    }
+  }
+  // 4 x 4 regions of 8 x 8 (regions 4-19): one cell each.
+  for (int gy = 0; gy < 4; ++gy) {
+    for (int gx = 0; gx < 4; ++gx) {
+      const uint8_t* h = cell[gy][gx];
+      const float* wr = w + (4 + gy * 4 + gx) * kSlbpBins;
+      int l1 = 0;
+      float dot = 0;
+      for (int k = 0; k < kSlbpBins; ++k) {
+        l1 += h[k];
+        dot += wr[k] * sq[h[k]];
+      }
+      if (l1 > 0) acc += dot / std::sqrt(static_cast<double>(l1) + 1e-6);
+    }
+  }
+  return static_cast<float>(acc);
+}
+
+HeadDetector::HeadDetector(HeadModel model, HeadDetectorParams params, BlobParams blobs)
+    : model_(std::move(model)), params_(params), blobs_(blobs) {}
+
+void HeadDetector::suppress(std::vector<Candidate>& in, size_t limit,
+                            std::vector<Candidate>& out) const {
+  // Best first; ties in image order, for determinism.
+  std::sort(in.begin(), in.end(), [](const Candidate& a, const Candidate& b) {
+    if (a.margin != b.margin) return a.margin > b.margin;
+    if (a.image.y != b.image.y) return a.image.y < b.image.y;
+    return a.image.x < b.image.x;
+  });
+  const float r2 = params_.nms_m * params_.nms_m;
+  const size_t first = out.size();
+  for (const Candidate& c : in) {
+    if (out.size() - first >= limit) break;
+    const bool suppressed = std::any_of(out.begin() + static_cast<std::ptrdiff_t>(first), out.end(),
+                                        [&](const Candidate& d) {
+                                          const cv::Point2f delta = d.floor - c.floor;
+                                          return delta.dot(delta) < r2;
+                                        });
+    if (!suppressed) out.push_back(c);
+  }
+}
 
 std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& clean_mask,
                                             const Calibration& calib) {
@@ -241,23 +312,28 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
                         stats_.at<int>(i, cv::CC_STAT_WIDTH), stats_.at<int>(i, cv::CC_STAT_HEIGHT));
     const cv::Point2f centroid(static_cast<float>(centroids_.at<double>(i, 0)),
                                static_cast<float>(centroids_.at<double>(i, 1)));
-    search_region(gray, clean_mask, calib, bbox, centroid);
+    int max_heads = 64;
+    if (params_.cap_by_area) {
+      const cv::Point2f floor = calib.image_to_floor(centroid, blobs_.point_height_m);
+      const double expected = expected_person_area_px(calib, floor, blobs_);
+      if (!(expected > 0)) continue;
+      const double ratio = stats_.at<int>(i, cv::CC_STAT_AREA) / expected;
+      if (ratio < blobs_.min_area_ratio) continue;
+      const int people = ratio < blobs_.split_ratio
+                             ? 1
+                             : std::min(blobs_.max_split, std::max(2, static_cast<int>(std::lround(ratio))));
+      max_heads = people + params_.extra_per_region;
+    }
+    region_candidates_.clear();
+    search_region(gray, clean_mask, calib, bbox, centroid, max_heads);
+    suppress(region_candidates_, static_cast<size_t>(max_heads), candidates_);
   }
 
-  // Non-maximum suppression on the floor, best first (ties: image order, for determinism).
-  std::sort(candidates_.begin(), candidates_.end(), [](const Candidate& a, const Candidate& b) {
-    if (a.margin != b.margin) return a.margin > b.margin;
-    if (a.image.y != b.image.y) return a.image.y < b.image.y;
-    return a.image.x < b.image.x;
-  });
+  // Regions' grown boxes overlap: a head near two regions is one head.
+  kept_.clear();
+  suppress(candidates_, candidates_.size(), kept_);
   std::vector<Detection> out;
-  const float r2 = params_.nms_m * params_.nms_m;
-  for (const Candidate& c : candidates_) {
-    const bool suppressed = std::any_of(out.begin(), out.end(), [&](const Detection& d) {
-      const cv::Point2f delta = d.floor - c.floor;
-      return delta.dot(delta) < r2;
-    });
-    if (suppressed) continue;
+  for (const Candidate& c : kept_) {
     Detection d;
     d.box = c.box;
     d.image_point = c.image;
@@ -270,7 +346,8 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
 
 void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
                                  const Calibration& calib, const cv::Rect& bbox,
-                                 cv::Point2f centroid) {
+                                 cv::Point2f centroid, int max_heads) {
+  if (max_heads <= 0) return;
   const HeadWindowParams& win = model_.window;
   // Where the region's people roughly stand: its centroid seen at chest height.
   const cv::Point2f floor = calib.image_to_floor(centroid, 0.75f * win.head_height_m);
@@ -305,7 +382,7 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
   cv::warpAffine(gray, canon_, a, size, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
   cv::warpAffine(clean_mask, canon_fg_, a, size, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
   lbp_codes(canon_, codes_);
-  integral_.build(codes_);
+  cells_.build(codes_, params_.stride_px);
   cv::integral(canon_fg_, fg_integral_, CV_32S);
 
   cv::Matx23d to_image;
@@ -317,30 +394,57 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
 
   constexpr int kCentre = kSlbpWindow / 2, kQuarter = kSlbpWindow / 4;
   const int min_fg = static_cast<int>(std::ceil(params_.min_foreground * 255.0 * kCentre * kCentre));
-  for (int y = 1; y + kSlbpWindow + 1 <= size.height; y += params_.stride_px) {
-    for (int x = 1; x + kSlbpWindow + 1 <= size.width; x += params_.stride_px) {
-      const int fx = x + kQuarter, fy = y + kQuarter;
-      const int fg = fg_integral_.at<int32_t>(fy + kCentre, fx + kCentre) -
-                     fg_integral_.at<int32_t>(fy, fx + kCentre) -
-                     fg_integral_.at<int32_t>(fy + kCentre, fx) + fg_integral_.at<int32_t>(fy, fx);
-      if (fg < min_fg || fg == 0) continue;
-      ++windows_;
-      const float margin = window_decision(integral_, {x, y}, seg) - threshold;
-      if (margin < 0) continue;
-      Candidate c;
-      c.image = map_back(x + kCentre, y + kCentre);
-      c.floor = calib.image_to_floor(c.image, win.head_height_m);
-      if (!std::isfinite(c.floor.x) || !std::isfinite(c.floor.y)) continue;
-      float bx0 = 1e30f, by0 = 1e30f, bx1 = -1e30f, by1 = -1e30f;
-      for (const cv::Point2f p : {map_back(x, y), map_back(x + kSlbpWindow, y),
-                                  map_back(x, y + kSlbpWindow),
-                                  map_back(x + kSlbpWindow, y + kSlbpWindow)}) {
-        bx0 = std::min(bx0, p.x), bx1 = std::max(bx1, p.x);
-        by0 = std::min(by0, p.y), by1 = std::max(by1, p.y);
-      }
-      c.box = cv::Rect2f(bx0, by0, bx1 - bx0, by1 - by0);
-      c.margin = margin;
-      candidates_.push_back(c);
+  // Windows start one stride in, so that their LBP codes see real neighbours; on the cells'
+  // lattice. Coarse to fine: windows two strides apart first; around each that comes within
+  // coarse_slack of the threshold, its eight neighbours one stride away. A head's decision
+  // falls off over several pixels, so its peak is never more than a stride from a coarse
+  // window that is close to it.
+  const int step = params_.stride_px;
+  const int lattice_w = size.width / step + 1, lattice_h = size.height / step + 1;
+  visited_.assign(static_cast<size_t>(lattice_w) * static_cast<size_t>(lattice_h), 0);
+  // Decision minus threshold of the window at (x, y), or -inf when not scored.
+  auto score = [&](int x, int y) -> float {
+    constexpr float kNone = -std::numeric_limits<float>::infinity();
+    if (x < step || y < step || x + kSlbpWindow + 1 > size.width ||
+        y + kSlbpWindow + 1 > size.height)
+      return kNone;
+    uint8_t& seen = visited_[static_cast<size_t>(y / step) * static_cast<size_t>(lattice_w) +
+                             static_cast<size_t>(x / step)];
+    if (seen) return kNone;
+    seen = 1;
+    const int fx = x + kQuarter, fy = y + kQuarter;
+    const int fg = fg_integral_.at<int32_t>(fy + kCentre, fx + kCentre) -
+                   fg_integral_.at<int32_t>(fy, fx + kCentre) -
+                   fg_integral_.at<int32_t>(fy + kCentre, fx) + fg_integral_.at<int32_t>(fy, fx);
+    if (fg < min_fg || fg == 0) return kNone;
+    ++windows_;
+    const float margin = window_decision(cells_, {x, y}, seg) - threshold;
+    if (margin < 0) return margin;
+    Candidate c;
+    c.image = map_back(x + kCentre, y + kCentre);
+    c.floor = calib.image_to_floor(c.image, win.head_height_m);
+    if (!std::isfinite(c.floor.x) || !std::isfinite(c.floor.y)) return margin;
+    float bx0 = 1e30f, by0 = 1e30f, bx1 = -1e30f, by1 = -1e30f;
+    for (const cv::Point2f p : {map_back(x, y), map_back(x + kSlbpWindow, y),
+                                map_back(x, y + kSlbpWindow),
+                                map_back(x + kSlbpWindow, y + kSlbpWindow)}) {
+      bx0 = std::min(bx0, p.x), bx1 = std::max(bx1, p.x);
+      by0 = std::min(by0, p.y), by1 = std::max(by1, p.y);
+    }
+    c.box = cv::Rect2f(bx0, by0, bx1 - bx0, by1 - by0);
+    c.margin = margin;
+    region_candidates_.push_back(c);
+    return margin;
+  };
+  const bool coarse = params_.coarse_slack >= 0;
+  const int outer = coarse ? 2 * step : step;
+  for (int y = step; y + kSlbpWindow + 1 <= size.height; y += outer) {
+    for (int x = step; x + kSlbpWindow + 1 <= size.width; x += outer) {
+      const float m = score(x, y);
+      if (!coarse || !(m >= -params_.coarse_slack)) continue;
+      for (int dy = -step; dy <= step; dy += step)
+        for (int dx = -step; dx <= step; dx += step)
+          if (dx != 0 || dy != 0) score(x + dx, y + dy);
     }
   }
 }

@@ -1,5 +1,7 @@
 #include "throng/vision/head_training.hpp"
 
+#include "throng/vision/synthetic.hpp"
+
 #include <algorithm>
 #include <chrono>
 #include <cmath>
@@ -7,6 +9,7 @@
 
 #include <fmt/format.h>
 #include <opencv2/core.hpp>
+#include <opencv2/imgproc.hpp>
 #include <opencv2/ml.hpp>
 #include <spdlog/spdlog.h>
 
@@ -140,10 +143,101 @@ PatchSet make_set(const HeadTrainConfig& c, size_t segment, uint64_t kind, int r
   p.min_tilt_deg = c.segment_edges_deg[segment];
   p.max_tilt_deg = c.segment_edges_deg[segment + 1];
   p.window = c.window;
-  return generate_patches(p);
+  PatchSet set = generate_patches(p);
+  if (c.footage_clips > 0) {
+    // Footage does not depend on the segment (one clip spans every tilt): seed by set only.
+    PatchSet f = footage_patches(c, mix(c.seed, 0x5eed, kind + static_cast<uint64_t>(round)),
+                                 p.min_tilt_deg, p.max_tilt_deg);
+    if (pos > 1) set.positives.insert(set.positives.end(), f.positives.begin(), f.positives.end());
+    set.negatives.insert(set.negatives.end(), f.negatives.begin(), f.negatives.end());
+    set.negative_kinds.insert(set.negative_kinds.end(), f.negative_kinds.begin(),
+                              f.negative_kinds.end());
+  }
+  return set;
 }
 
 }  // namespace
+
+PatchSet footage_patches(const HeadTrainConfig& config, uint64_t seed, float min_tilt_deg,
+                         float max_tilt_deg) {
+  PatchSet out;
+  const HeadWindowParams& win = config.window;
+  constexpr float kCentre = kPatchSide / 2.0f;
+  // A negative's centre is at least this far from every head (canonical px), as the
+  // generator's part-of-person negatives.
+  const float away = 0.45f * kSlbpWindow;
+  cv::Mat gray, patch, near_people;
+  for (int clip = 0; clip < config.footage_clips; ++clip) {
+    cv::RNG rng(mix(seed, static_cast<uint64_t>(clip), 77));
+    SyntheticConfig sc;
+    sc.seed = mix(seed, static_cast<uint64_t>(clip), 1);
+    sc.people = 8 + rng.uniform(0, 14);
+    sc.camera_height_m = rng.uniform(3.5, 6.5);
+    sc.fov_deg = rng.uniform(70.0, 105.0);
+    sc.groups = rng.uniform(0.2, 0.7);
+    sc.noise = rng.uniform(1.0, 6.0);
+    sc.shadow = rng.uniform(0.0, 0.5);
+    sc.light_azimuth_deg = rng.uniform(0.0, 360.0);
+    sc.light_elevation_deg = rng.uniform(35.0, 80.0);
+    if (rng.uniform(0.0, 1.0) < 0.25) sc.lights = {{0.0, false}};
+    sc.frames = static_cast<int64_t>(config.footage_frames) * config.footage_step;
+    SyntheticSource source(sc);
+    const Calibration& calib = source.calibration();
+    for (int64_t f = 0; f < sc.frames; ++f) {
+      auto frame = source.next();
+      if (!frame) break;
+      if (f % config.footage_step != 0) continue;
+      cv::cvtColor(frame->image, gray, cv::COLOR_BGR2GRAY);
+      std::vector<cv::Point2f> heads;
+      for (const GroundTruthPerson& p : source.ground_truth()) {
+        if (!p.visible) continue;
+        heads.push_back(calib.floor_to_image(p.floor, p.height_m - 0.1f));
+      }
+      for (size_t i = 0; i < heads.size(); ++i) {
+        const GroundTruthPerson* p = nullptr;
+        size_t seen = 0;
+        for (const GroundTruthPerson& g : source.ground_truth())
+          if (g.visible && seen++ == i) p = &g;
+        if (p == nullptr || p->visibility < 0.95f) continue;
+        const double tilt = view_tilt_deg(calib, p->floor, win);
+        if (tilt < min_tilt_deg || tilt >= max_tilt_deg) continue;
+        const cv::Point2f at(kCentre + rng.uniform(-1.5f, 1.5f), kCentre + rng.uniform(-1.5f, 1.5f));
+        const cv::Matx23d a = canonical_transform(calib, p->floor, heads[i], at, win);
+        cv::warpAffine(gray, patch, a, {kPatchSide, kPatchSide}, cv::INTER_LINEAR,
+                       cv::BORDER_REPLICATE);
+        out.positives.push_back(patch.clone());
+        out.positive_tilt_deg.push_back(static_cast<float>(tilt));
+      }
+      // Negatives: points on and around people (the detector's regions, grown).
+      cv::dilate(source.true_mask(), near_people,
+                 cv::getStructuringElement(cv::MORPH_ELLIPSE, {9, 9}));
+      std::vector<cv::Point> points;
+      cv::findNonZero(near_people, points);
+      if (points.empty()) continue;
+      for (int k = 0; k < config.footage_negatives_per_frame; ++k) {
+        const cv::Point q = points[static_cast<size_t>(rng.uniform(0, static_cast<int>(points.size())))];
+        const cv::Point2f qf(static_cast<float>(q.x), static_cast<float>(q.y));
+        const cv::Point2f floor = calib.image_to_floor(qf, 0.75f * win.head_height_m);
+        const double tilt = view_tilt_deg(calib, floor, win);
+        if (tilt < min_tilt_deg || tilt >= max_tilt_deg) continue;
+        const cv::Matx23d a = canonical_transform(calib, floor, qf, {kCentre, kCentre}, win);
+        bool far = true;
+        for (const cv::Point2f& h : heads) {
+          const double cx = a(0, 0) * h.x + a(0, 1) * h.y + a(0, 2) - kCentre;
+          const double cy = a(1, 0) * h.x + a(1, 1) * h.y + a(1, 2) - kCentre;
+          if (cx * cx + cy * cy < away * away) far = false;
+        }
+        if (!far) continue;
+        cv::warpAffine(gray, patch, a, {kPatchSide, kPatchSide}, cv::INTER_LINEAR,
+                       cv::BORDER_REPLICATE);
+        out.negatives.push_back(patch.clone());
+        out.negative_kinds.push_back(NegativeKind::PartOfPerson);
+        out.negative_tilt_deg.push_back(static_cast<float>(tilt));
+      }
+    }
+  }
+  return out;
+}
 
 void patch_descriptor(const cv::Mat& patch, float* out) {
   CV_Assert(patch.type() == CV_8UC1 && patch.rows == kPatchSide && patch.cols == kPatchSide);

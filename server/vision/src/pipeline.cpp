@@ -92,7 +92,7 @@ Result<Pipeline> Pipeline::create(Calibration calibration, VisionConfig config, 
         config.head_model.empty() ? default_head_model_path() : config.head_model;
     auto model = HeadModel::load(file);
     if (!model) return model.error();
-    heads.emplace(std::move(*model), config.heads);
+    heads.emplace(std::move(*model), config.heads, config.blobs);
   } else if (config.detector != "blobs") {
     return Error{ErrorCode::BadInput,
                  fmt::format("detector \"{}\" is not \"slbp\" or \"blobs\"", config.detector)};

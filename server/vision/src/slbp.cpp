@@ -1,5 +1,6 @@
 #include "throng/vision/slbp.hpp"
 
+#include <algorithm>
 #include <bit>
 #include <cmath>
 
@@ -102,6 +103,36 @@ void SlbpIntegral::histogram(const cv::Rect& rect, int32_t* out) const {
   const int32_t* c = at(r.x, r.y + r.height);
   const int32_t* d = at(r.x + r.width, r.y + r.height);
   for (int k = 0; k < kSlbpBins; ++k) out[k] = d[k] - b[k] - c[k] + a[k];
+}
+
+void SlbpCells::build(const cv::Mat& codes, int stride) {
+  CV_Assert(codes.type() == CV_8UC1 && stride >= 1 && kCell % stride == 0);
+  codes_ = codes;
+  stride_ = stride;
+  const int lw = codes.cols >= kCell ? (codes.cols - kCell) / stride + 1 : 0;
+  const int lh = codes.rows >= kCell ? (codes.rows - kCell) / stride + 1 : 0;
+  lattice_w_ = lw;
+  const size_t cells = static_cast<size_t>(lw) * static_cast<size_t>(lh);
+  if (bins_.size() < cells * kSlbpBins) bins_.resize(cells * kSlbpBins);
+  done_.assign(cells, 0);
+}
+
+const uint8_t* SlbpCells::cell(int x, int y) const {
+  const size_t at =
+      static_cast<size_t>(y / stride_) * static_cast<size_t>(lattice_w_) + static_cast<size_t>(x / stride_);
+  uint8_t* h = &bins_[at * kSlbpBins];
+  if (done_[at]) return h;
+  done_[at] = 1;
+  std::fill(h, h + kSlbpBins, uint8_t{0});
+  const auto& table = slbp_table();
+  for (int r = 0; r < kCell; ++r) {
+    const uint8_t* c = codes_.ptr<uint8_t>(y + r) + x;
+    for (int k = 0; k < kCell; ++k) {
+      const uint8_t bin = table[c[k]];
+      if (bin != kSlbpNone) ++h[bin];  // at most 64 per bin
+    }
+  }
+  return h;
 }
 
 void slbp_descriptor(const SlbpIntegral& integral, cv::Point top_left, float* out, float e) {

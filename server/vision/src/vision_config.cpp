@@ -112,6 +112,9 @@ void describe(HeadDetectorParams& p, F&& f) {
   f("min_foreground", p.min_foreground);
   f("min_region_px", p.min_region_px);
   f("roi_margin", p.roi_margin);
+  f("cap_by_area", p.cap_by_area);
+  f("coarse_slack", p.coarse_slack);
+  f("extra_per_region", p.extra_per_region);
 }
 
 template <class F>

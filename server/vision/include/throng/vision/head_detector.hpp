@@ -24,6 +24,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "throng/vision/blobs.hpp"
 #include "throng/vision/calibration.hpp"
 #include "throng/vision/error.hpp"
 #include "throng/vision/head_window.hpp"
@@ -64,7 +65,7 @@ std::filesystem::path default_head_model_path();
 
 // Policy of the detector (VisionConfig section "heads"; the model holds what training decided).
 struct HeadDetectorParams {
-  int stride_px = 2;              // canonical pixels between windows, [1, 8]
+  int stride_px = 2;              // canonical pixels between windows: 1, 2, 4 or 8
   float threshold_offset = 0;     // added to every segment's threshold: > 0 fewer, surer heads
   float nms_m = 0.3f;             // heads closer on the floor than this are one head, (0, 2]
   // A window is only scored when at least this fraction of its central 16 x 16 is foreground:
@@ -74,12 +75,23 @@ struct HeadDetectorParams {
   // The region's bounding box is grown by this fraction of the window's image size so that
   // windows can centre on heads at the region's edge.
   float roi_margin = 0.5f;  // [0, 2]
+  // A region holds at most as many heads as its area says people (blobs.hpp: 1 below
+  // split_ratio of one person's expected area, else max(2, round(area / A))), plus
+  // extra_per_region: the best-scoring heads are kept. The area is a good count and a poor
+  // position; the heads are good positions, and windows on a person's shoulders, arms or
+  // legs score high often enough that without this a person would come out as several.
+  bool cap_by_area = true;
+  // Coarse to fine: windows 2 strides apart first, then the neighbours of those within this
+  // much of the threshold (decision units). < 0: every window at one stride.
+  float coarse_slack = 0.6f;
+  int extra_per_region = 0;  // [0, 8]
 };
 [[nodiscard]] Status validate_head_params(const HeadDetectorParams& params);
 
 class HeadDetector {
 public:
-  HeadDetector(HeadModel model, HeadDetectorParams params);
+  // blobs: the area model of one person, for cap_by_area (blobs.hpp).
+  HeadDetector(HeadModel model, HeadDetectorParams params, BlobParams blobs = {});
 
   // Detections in one frame: `gray` CV_8UC1, `clean_mask` the cleaned foreground (0/255) of the
   // same size. Each detection's image_point is the head's centre, floor where the person
@@ -92,11 +104,15 @@ public:
   // HeadModel::decision on its slbp_descriptor (to float rounding), without building it.
   static float window_decision(const SlbpIntegral& integral, cv::Point top_left,
                                const HeadSegment& segment);
+  // The same from cell histograms (top_left on the cells' lattice): what detect() uses.
+  static float window_decision(const SlbpCells& cells, cv::Point top_left,
+                               const HeadSegment& segment);
 
   // Windows scored in the last detect() (for the speed figures).
   [[nodiscard]] int64_t windows_scored() const { return windows_; }
   [[nodiscard]] const HeadModel& model() const { return model_; }
   [[nodiscard]] const HeadDetectorParams& params() const { return params_; }
+  [[nodiscard]] const BlobParams& blob_params() const { return blobs_; }
 
 private:
   struct Candidate {
@@ -106,12 +122,17 @@ private:
     float margin;  // decision - threshold
   };
   void search_region(const cv::Mat& gray, const cv::Mat& clean_mask, const Calibration& calib,
-                     const cv::Rect& bbox, cv::Point2f centroid);
+                     const cv::Rect& bbox, cv::Point2f centroid, int max_heads);
+  // Greedy non-maximum suppression of `in` on the floor, best first, at most `limit` kept.
+  void suppress(std::vector<Candidate>& in, size_t limit, std::vector<Candidate>& out) const;
 
   HeadModel model_;
   HeadDetectorParams params_;
+  BlobParams blobs_;
+  std::vector<Candidate> region_candidates_, kept_;
+  std::vector<uint8_t> visited_;
   cv::Mat canon_, canon_fg_, codes_;
-  SlbpIntegral integral_;
+  SlbpCells cells_;
   cv::Mat fg_integral_;
   std::vector<Candidate> candidates_;
   int64_t windows_ = 0;

@@ -33,8 +33,21 @@ struct HeadTrainConfig {
   int validation_positives = 600, validation_negatives = 2400;
   int held_out_positives = 1000, held_out_negatives = 4000;
   double c = 0.05;               // SVM soft-margin C
+  // Windows from synthetic-camera footage (synthetic.hpp; clips of their own seeds, varied
+  // camera height, lens, crowd, lights): positives at the true heads, negatives everywhere on
+  // and around people but away from heads, as the detector meets them in a region. The
+  // patch generator's people stand alone or in small groups; footage adds what a region of
+  // several people walking together looks like, window by window. 0 clips: patches only.
+  int footage_clips = 8;          // per set (training, each mining round); validation, held-out
+  int footage_frames = 24;        // frames used per clip (one every footage_step)
+  int footage_step = 12;
+  int footage_negatives_per_frame = 60;
   HeadWindowParams window;
 };
+
+// Windows of synthetic footage as patches (above), for one segment's tilt range.
+PatchSet footage_patches(const HeadTrainConfig& config, uint64_t seed, float min_tilt_deg,
+                         float max_tilt_deg);
 
 struct PatchScore {
   int tp = 0, fp = 0, fn = 0, tn = 0;

@@ -54,6 +54,28 @@ private:
   std::vector<int32_t> sums_;  // (h + 1) x (w + 1) x 58, row-major, bins innermost
 };
 
+// S-LBP histograms of the 8 x 8 cells whose top-left corners lie on a lattice of `stride`
+// pixels (a divisor of 8): the building blocks of the descriptor's regions (a 4 x 4 region is
+// a cell, a 2 x 2 region four cells) for windows on that lattice. A cell is counted the first
+// time it is asked for (64 look-ups, one byte per bin) and kept: a detector that scores only
+// some windows of an image (those on the foreground, coarse to fine) pays only for the cells
+// those windows use, where an integral histogram costs 58 sums for every pixel.
+class SlbpCells {
+public:
+  static constexpr int kCell = kSlbpWindow / 4;  // 8
+  // `codes` (CV_8UC1 LBP codes) must outlive the cells' use; no cell is counted yet.
+  void build(const cv::Mat& codes, int stride);
+  [[nodiscard]] int stride() const { return stride_; }
+  // The cell at (x, y): x in [0, cols - 8], y in [0, rows - 8], multiples of stride.
+  [[nodiscard]] const uint8_t* cell(int x, int y) const;
+
+private:
+  cv::Mat codes_;
+  int stride_ = 1, lattice_w_ = 0;
+  mutable std::vector<uint8_t> bins_;
+  mutable std::vector<uint8_t> done_;
+};
+
 // The 1160-D descriptor of the 32 x 32 window at `top_left` (inside the integral's image).
 // e: the L1-sqrt regulariser of seed eq. 6.
 void slbp_descriptor(const SlbpIntegral& integral, cv::Point top_left, float* out, float e = 1e-6f);
