@@ -34,7 +34,7 @@ int main(int argc, char** argv) {
   app.add_option("--seed", config.seed, "Generator seed (same seed, same model)");
   app.add_option("--out", out, "Model file to write");
   app.add_option("--segments", config.segment_edges_deg,
-                 "Perspective segment edges, degrees of view tilt (e.g. 0,25,45,70)")
+                 "Perspective segment edges, degrees of view tilt (default 0,30,70)")
       ->delimiter(',');
   app.add_option("--positives", config.positives, "Positives per segment (before mirroring)");
   app.add_option("--negatives", config.initial_negatives, "Initial negatives N1 per segment");
@@ -52,6 +52,10 @@ int main(int argc, char** argv) {
   app.add_option("--footage-frames", config.footage_frames, "Frames used per clip");
   app.add_option("--footage-negatives", config.footage_negatives_per_frame,
                  "Negative windows per footage frame");
+  app.add_flag("--hik,!--no-hik", config.hik, "Second cascade stage (HIK SVM) where it pays off");
+  app.add_option("--hik-c", config.hik_c, "HIK SVM soft-margin C");
+  app.add_option("--hik-positives", config.hik_max_positives);
+  app.add_option("--hik-negatives", config.hik_max_negatives);
   app.add_option("--report", report_file, "Write the training figures as JSON");
   app.add_option("--mosaic", mosaic_dir, "Write mosaics of the first segment's patches (PNG)");
   bool quiet = false;
@@ -105,6 +109,9 @@ int main(int argc, char** argv) {
                       {"positives", s.positives},
                       {"negatives_per_round", s.negatives_per_round},
                       {"threshold", s.threshold},
+                      {"hik", s.hik},
+                      {"hik_support_vectors", s.hik_support_vectors},
+                      {"validation_linear", score_json(s.validation_linear)},
                       {"validation", score_json(s.validation)},
                       {"held_out", score_json(s.held_out)},
                       {"seconds", s.seconds}};

@@ -37,6 +37,21 @@ TEST(VisionEvalCli, JsonHasTheInterfaceKeys) {
     EXPECT_TRUE(j["stages"].contains(stage)) << stage;
   }
   EXPECT_FALSE(j.contains("fg_fmeasure"));
+  EXPECT_EQ(j["detector"], "blobs");
+}
+
+TEST(VisionEvalCli, TheHeadDetectorIsTheDefaultAndAMissingModelExitsTwo) {
+  const EvalRun r = eval("--source synthetic:people=5,seed=2,frames=130 --json");
+  ASSERT_EQ(r.code, 0) << r.out;
+  const auto j = nlohmann::json::parse(r.out);
+  EXPECT_EQ(j["detector"], "slbp");
+  EXPECT_TRUE(j["stages"].contains("heads"));
+  // The message (stderr, folded into stdout here) names the file.
+  const throng::test::CommandResult missing = throng::test::run_command(
+      std::string("{ ") + THRONG_EVAL_EXE +
+      " --source synthetic:people=2,frames=5 --detector slbp --model /nonexistent/m.json 2>&1; }");
+  EXPECT_EQ(missing.exit_code, 2);
+  EXPECT_NE(missing.out.find("/nonexistent/m.json"), std::string::npos) << missing.out;
 }
 
 TEST(VisionEvalCli, ForegroundKeysAreThereEvenWhenNothingIsScored) {
@@ -51,7 +66,7 @@ TEST(VisionEvalCli, ForegroundKeysAreThereEvenWhenNothingIsScored) {
 
 TEST(VisionEvalCli, BadArgumentsAndSourcesExitTwo) {
   EXPECT_EQ(eval("--json").code, 2);  // --source missing
-  EXPECT_EQ(eval("--source synthetic:people=2 --detector slbp").code, 2);
+  EXPECT_EQ(eval("--source synthetic:people=2 --detector hog").code, 2);
   EXPECT_EQ(eval("--source nosuchscheme:x").code, 2);
   EXPECT_EQ(eval("--source synthetic:people=2,frames=5 --gt /nonexistent/gt.txt").code, 2);
   EXPECT_EQ(eval("--source file:/nonexistent/clip.mp4").code, 2);

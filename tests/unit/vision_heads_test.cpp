@@ -207,6 +207,8 @@ TEST(HeadDetector, OneDetectionPerHeadAfterSuppression) {
   m.segments[0].bias = 5;
   m.segments[0].threshold = 0;
   tv::HeadDetectorParams params;
+  params.snap_m = 0;  // heads alone
+  params.cap_by_area = false;
   tv::HeadDetector d(m, params);
   const tv::Calibration calib = overhead(4.5);
   cv::Mat gray(480, 640, CV_8UC1);
@@ -225,6 +227,43 @@ TEST(HeadDetector, OneDetectionPerHeadAfterSuppression) {
       EXPECT_GE(std::hypot(delta.x, delta.y), params.nms_m - 1e-4);
     }
   }
+}
+
+TEST(HeadDetector, SnapsBlobDetectionsToHeadsAndDropsHeadlessRegions) {
+  const tv::Calibration calib = overhead(4.5);
+  cv::Mat gray(480, 640, CV_8UC1);
+  cv::randu(gray, 0, 255);
+  cv::Mat mask(480, 640, CV_8UC1, cv::Scalar(0));
+  cv::ellipse(mask, {200, 240}, {40, 28}, 0, 0, 360, cv::Scalar(255), cv::FILLED);  // one person
+  cv::ellipse(mask, {450, 240}, {40, 28}, 0, 0, 360, cv::Scalar(255), cv::FILLED);  // another
+  const auto blobs = tv::find_blobs_in_clean_mask(mask, calib, {});
+  ASSERT_EQ(blobs.size(), 2u);
+  // Every window a head: each blob detection moves to a head within snap_m, none is added.
+  tv::HeadModel likes = random_model(6, 1);
+  for (float& w : likes.segments[0].weights) w = 0;
+  likes.segments[0].bias = 5;
+  tv::HeadDetectorParams params;
+  tv::HeadDetector d(likes, params);
+  const auto dets = d.detect(gray, mask, calib);
+  ASSERT_EQ(dets.size(), 2u);
+  for (const auto& det : dets) {
+    double best = 1e9;
+    for (const auto& b : blobs) best = std::min(best, double(cv::norm(det.floor - b.floor)));
+    EXPECT_LT(best, params.snap_m + 1e-4);
+    EXPECT_GT(det.score, 0.5f);  // a head's score, not a blob stand-in's
+  }
+  // No window anywhere near a head (decision far below every threshold): both regions dropped.
+  tv::HeadModel hates = likes;
+  hates.segments[0].bias = -50;
+  tv::HeadDetector none(hates, params);
+  EXPECT_TRUE(none.detect(gray, mask, calib).empty());
+  // Just under the threshold: kept as the blobs' own detections.
+  tv::HeadModel almost = likes;
+  almost.segments[0].bias = -0.5f;
+  tv::HeadDetector weak(almost, params);
+  const auto kept = weak.detect(gray, mask, calib);
+  ASSERT_EQ(kept.size(), 2u);
+  EXPECT_LT(kept[0].score, 0.5f);
 }
 
 TEST(VisionConfigHeads, ReadsTheDetectorAndResolvesTheModelNextToTheConfig) {

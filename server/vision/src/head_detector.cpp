@@ -36,6 +36,10 @@ double rounded(float v) {
   return std::stod(fmt::format("{:.6g}", v));
 }
 
+// Decision margin given to a blob detection that stands in for a missed head: below every
+// head's (>= 0), so suppression keeps a head over it.
+constexpr float kFillMargin = -1.0f;
+
 // sqrt of a region's bin count (0..256 for a 16 x 16 region).
 const std::array<float, 257>& sqrt_table() {
   static const std::array<float, 257> table = [] {
@@ -62,6 +66,25 @@ float HeadModel::decision(const HeadSegment& segment, const float* descriptor) {
   double acc = segment.bias;
   for (size_t k = 0; k < segment.weights.size(); ++k) acc += segment.weights[k] * descriptor[k];
   return static_cast<float>(acc);
+}
+
+float HikStage::decision(const float* x) const {
+  double acc = bias;
+  constexpr float kSpan = kHikKnots - 1;
+  for (size_t k = 0; k < static_cast<size_t>(kSlbpDims); ++k) {
+    const float* h = &table[k * kHikKnots];
+    const float t = std::clamp(x[k], 0.0f, 1.0f) * kSpan;
+    const int i = std::min(static_cast<int>(t), kHikKnots - 2);
+    const float f = t - static_cast<float>(i);
+    acc += h[i] + (h[i + 1] - h[i]) * f;
+  }
+  return static_cast<float>(acc);
+}
+
+float HeadModel::margin(const HeadSegment& s, const float* descriptor) {
+  const float linear = decision(s, descriptor) - s.threshold;
+  if (linear < 0 || !s.hik) return linear;
+  return s.hik->decision(descriptor) - s.hik->threshold;
 }
 
 Result<HeadModel> HeadModel::parse(const std::string& text, const std::string& origin) {
@@ -117,6 +140,24 @@ Result<HeadModel> HeadModel::parse(const std::string& text, const std::string& o
                           std::all_of(seg.weights.begin(), seg.weights.end(),
                                       [](float v) { return std::isfinite(v); });
       if (!finite) return bad(origin, fmt::format("segment {}: non-finite values", i));
+      if (s.contains("hik")) {
+        const json& h = s.at("hik");
+        HikStage hik;
+        hik.bias = h.at("bias").get<float>();
+        hik.threshold = h.at("threshold").get<float>();
+        if (h.at("knots").get<int>() != kHikKnots)
+          return bad(origin, fmt::format("segment {}: HIK tables of {} knots, this build reads {}",
+                                         i, h.at("knots").get<int>(), kHikKnots));
+        hik.table = h.at("table").get<std::vector<float>>();
+        if (hik.table.size() != static_cast<size_t>(kSlbpDims) * kHikKnots)
+          return bad(origin, fmt::format("segment {}: HIK table of {} values, expected {}", i,
+                                         hik.table.size(), kSlbpDims * kHikKnots));
+        const bool ok = std::isfinite(hik.bias) && std::isfinite(hik.threshold) &&
+                        std::all_of(hik.table.begin(), hik.table.end(),
+                                    [](float v) { return std::isfinite(v); });
+        if (!ok) return bad(origin, fmt::format("segment {}: non-finite HIK values", i));
+        seg.hik = std::move(hik);
+      }
       previous = seg.max_tilt_deg;
       m.segments.push_back(std::move(seg));
     }
@@ -142,10 +183,19 @@ std::string HeadModel::to_json() const {
   for (const HeadSegment& s : segments) {
     json w = json::array();
     for (float v : s.weights) w.push_back(rounded(v));
-    segs.push_back({{"max_tilt_deg", rounded(s.max_tilt_deg)},
-                    {"bias", rounded(s.bias)},
-                    {"threshold", rounded(s.threshold)},
-                    {"weights", std::move(w)}});
+    json seg{{"max_tilt_deg", rounded(s.max_tilt_deg)},
+             {"bias", rounded(s.bias)},
+             {"threshold", rounded(s.threshold)},
+             {"weights", std::move(w)}};
+    if (s.hik) {
+      json t = json::array();
+      for (float v : s.hik->table) t.push_back(rounded(v));
+      seg["hik"] = {{"knots", kHikKnots},
+                    {"bias", rounded(s.hik->bias)},
+                    {"threshold", rounded(s.hik->threshold)},
+                    {"table", std::move(t)}};
+    }
+    segs.push_back(std::move(seg));
   }
   const json j{{"format", kFormat},
                {"version", kVersion},
@@ -192,6 +242,8 @@ Status validate_head_params(const HeadDetectorParams& p) {
   if (p.min_region_px < 0) return out_of_range("min_region_px", p.min_region_px, ">= 0");
   if (p.extra_per_region < 0 || p.extra_per_region > 8)
     return out_of_range("extra_per_region", p.extra_per_region, "[0, 8]");
+  if (!(p.fill_min_m > 0 && p.fill_min_m <= 2)) return out_of_range("fill_min_m", p.fill_min_m, "(0, 2]");
+  if (!(p.snap_m >= 0 && p.snap_m <= 2)) return out_of_range("snap_m", p.snap_m, "[0, 2]");
   if (!(p.coarse_slack <= 10)) return out_of_range("coarse_slack", p.coarse_slack, "<= 10");
   if (!(p.roi_margin >= 0 && p.roi_margin <= 2))
     return out_of_range("roi_margin", p.roi_margin, "[0, 2]");
@@ -273,6 +325,34 @@ float HeadDetector::window_decision(const SlbpCells& cells, cv::Point top_left,
   return static_cast<float>(acc);
 }
 
+void HeadDetector::window_descriptor(const SlbpCells& cells, cv::Point top_left, float* out) {
+  constexpr int kCell = SlbpCells::kCell;
+  const uint8_t* cell[4][4];
+  for (int gy = 0; gy < 4; ++gy)
+    for (int gx = 0; gx < 4; ++gx)
+      cell[gy][gx] = cells.cell(top_left.x + gx * kCell, top_left.y + gy * kCell);
+  const auto& sq = sqrt_table();
+  auto normalise = [&](const int* v, float* f) {  // seed eq. 6
+    int l1 = 0;
+    for (int k = 0; k < kSlbpBins; ++k) l1 += v[k];
+    const float inv = l1 > 0 ? static_cast<float>(1.0 / std::sqrt(l1 + 1e-6)) : 0.0f;
+    for (int k = 0; k < kSlbpBins; ++k) f[k] = sq[static_cast<size_t>(v[k])] * inv;
+  };
+  std::array<int, kSlbpBins> v{};
+  for (int ry = 0; ry < 2; ++ry)
+    for (int rx = 0; rx < 2; ++rx) {
+      for (int k = 0; k < kSlbpBins; ++k)
+        v[static_cast<size_t>(k)] = cell[2 * ry][2 * rx][k] + cell[2 * ry][2 * rx + 1][k] +
+                                    cell[2 * ry + 1][2 * rx][k] + cell[2 * ry + 1][2 * rx + 1][k];
+      normalise(v.data(), out + (ry * 2 + rx) * kSlbpBins);
+    }
+  for (int gy = 0; gy < 4; ++gy)
+    for (int gx = 0; gx < 4; ++gx) {
+      for (int k = 0; k < kSlbpBins; ++k) v[static_cast<size_t>(k)] = cell[gy][gx][k];
+      normalise(v.data(), out + (4 + gy * 4 + gx) * kSlbpBins);
+    }
+}
+
 HeadDetector::HeadDetector(HeadModel model, HeadDetectorParams params, BlobParams blobs)
     : model_(std::move(model)), params_(params), blobs_(blobs) {}
 
@@ -297,6 +377,63 @@ void HeadDetector::suppress(std::vector<Candidate>& in, size_t limit,
   }
 }
 
+void HeadDetector::snap_region(const cv::Rect& bbox) {
+  kept_.clear();
+  suppress(region_candidates_, region_candidates_.size(), kept_);
+  const bool evidence = !kept_.empty() || !params_.reject_headless ||
+                        best_margin_ >= params_.headless_min_margin;
+  if (!evidence) return;
+  // The region's blob detections, each moved to the best head within snap_m of it (greedy,
+  // nearest pairs first); a blob with no head near keeps its own position.
+  std::vector<size_t> blobs;
+  for (size_t b = 0; b < blob_detections_.size(); ++b) {
+    const Detection& d = blob_detections_[b];
+    const cv::Point mid(static_cast<int>(d.box.x + d.box.width / 2),
+                        static_cast<int>(d.box.y + d.box.height / 2));
+    if (bbox.contains(mid)) blobs.push_back(b);
+  }
+  struct Pair {
+    float d2;
+    size_t blob, head;
+  };
+  std::vector<Pair> pairs;
+  const float r2 = params_.snap_m * params_.snap_m;
+  for (size_t i = 0; i < blobs.size(); ++i)
+    for (size_t h = 0; h < kept_.size(); ++h) {
+      const cv::Point2f delta = kept_[h].floor - blob_detections_[blobs[i]].floor;
+      const float d2 = delta.dot(delta);
+      if (d2 < r2) pairs.push_back({d2, i, h});
+    }
+  std::sort(pairs.begin(), pairs.end(), [](const Pair& a, const Pair& b) {
+    if (a.d2 != b.d2) return a.d2 < b.d2;
+    return a.blob != b.blob ? a.blob < b.blob : a.head < b.head;
+  });
+  std::vector<int> head_of(blobs.size(), -1);
+  std::vector<uint8_t> used(kept_.size(), 0);
+  for (const Pair& p : pairs) {
+    if (head_of[p.blob] >= 0 || used[p.head]) continue;
+    head_of[p.blob] = static_cast<int>(p.head);
+    used[p.head] = 1;
+  }
+  for (size_t i = 0; i < blobs.size(); ++i) {
+    const Detection& b = blob_detections_[blobs[i]];
+    if (head_of[i] >= 0) {
+      // Where the person is from the head; the person's extent in the image from the blob
+      // (the window covers head and shoulders only).
+      Candidate c = kept_[static_cast<size_t>(head_of[i])];
+      c.box = b.box;
+      candidates_.push_back(c);
+    } else {
+      Candidate c;
+      c.image = b.image_point;
+      c.floor = b.floor;
+      c.box = b.box;
+      c.margin = kFillMargin;
+      candidates_.push_back(c);
+    }
+  }
+}
+
 std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& clean_mask,
                                             const Calibration& calib) {
   candidates_.clear();
@@ -306,27 +443,63 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
     return {};
   }
   const int n = cv::connectedComponentsWithStats(clean_mask, labels_, stats_, centroids_, 8, CV_32S);
+  const bool snap = params_.snap_m > 0;
+  const bool fill = !snap && params_.cap_by_area && params_.fill_from_blobs;
+  if (fill || snap) blob_detections_ = find_blobs_in_clean_mask(clean_mask, calib, blobs_);
   for (int i = 1; i < n; ++i) {
     if (stats_.at<int>(i, cv::CC_STAT_AREA) < params_.min_region_px) continue;
     const cv::Rect bbox(stats_.at<int>(i, cv::CC_STAT_LEFT), stats_.at<int>(i, cv::CC_STAT_TOP),
                         stats_.at<int>(i, cv::CC_STAT_WIDTH), stats_.at<int>(i, cv::CC_STAT_HEIGHT));
     const cv::Point2f centroid(static_cast<float>(centroids_.at<double>(i, 0)),
                                static_cast<float>(centroids_.at<double>(i, 1)));
-    int max_heads = 64;
+    int max_heads = 64, people = 0;
     if (params_.cap_by_area) {
       const cv::Point2f floor = calib.image_to_floor(centroid, blobs_.point_height_m);
       const double expected = expected_person_area_px(calib, floor, blobs_);
       if (!(expected > 0)) continue;
       const double ratio = stats_.at<int>(i, cv::CC_STAT_AREA) / expected;
       if (ratio < blobs_.min_area_ratio) continue;
-      const int people = ratio < blobs_.split_ratio
-                             ? 1
-                             : std::min(blobs_.max_split, std::max(2, static_cast<int>(std::lround(ratio))));
+      people = ratio < blobs_.split_ratio
+                   ? 1
+                   : std::min(blobs_.max_split, std::max(2, static_cast<int>(std::lround(ratio))));
       max_heads = people + params_.extra_per_region;
     }
     region_candidates_.clear();
     search_region(gray, clean_mask, calib, bbox, centroid, max_heads);
+    if (snap) {
+      snap_region(bbox);
+      continue;
+    }
+    const size_t first = candidates_.size();
     suppress(region_candidates_, static_cast<size_t>(max_heads), candidates_);
+    const int heads = static_cast<int>(candidates_.size() - first);
+    if (!fill || heads >= people) continue;
+    if (heads == 0 && params_.reject_headless && !(best_margin_ >= params_.headless_min_margin))
+      continue;
+    // Fewer heads than the area says people: the region is people (a head was found, or
+    // headless regions are kept), so its blob detections far from every head found stand
+    // for the ones the classifier missed, after the heads.
+    int missing = people - heads;
+    const float r2 = params_.fill_min_m * params_.fill_min_m;
+    for (const Detection& b : blob_detections_) {
+      if (missing == 0) break;
+      const cv::Point2f mid(b.box.x + b.box.width / 2, b.box.y + b.box.height / 2);
+      if (!bbox.contains(cv::Point(static_cast<int>(mid.x), static_cast<int>(mid.y)))) continue;
+      const bool near_head = std::any_of(
+          candidates_.begin() + static_cast<std::ptrdiff_t>(first), candidates_.end(),
+          [&](const Candidate& c) {
+            const cv::Point2f d = c.floor - b.floor;
+            return d.dot(d) < r2;
+          });
+      if (near_head) continue;
+      Candidate c;
+      c.image = b.image_point;
+      c.floor = b.floor;
+      c.box = b.box;
+      c.margin = kFillMargin;
+      candidates_.push_back(c);
+      --missing;
+    }
   }
 
   // Regions' grown boxes overlap: a head near two regions is one head.
@@ -347,6 +520,7 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
 void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
                                  const Calibration& calib, const cv::Rect& bbox,
                                  cv::Point2f centroid, int max_heads) {
+  best_margin_ = -std::numeric_limits<float>::infinity();
   if (max_heads <= 0) return;
   const HeadWindowParams& win = model_.window;
   // Where the region's people roughly stand: its centroid seen at chest height.
@@ -418,8 +592,17 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
                    fg_integral_.at<int32_t>(fy + kCentre, fx) + fg_integral_.at<int32_t>(fy, fx);
     if (fg < min_fg || fg == 0) return kNone;
     ++windows_;
-    const float margin = window_decision(cells_, {x, y}, seg) - threshold;
+    float margin = window_decision(cells_, {x, y}, seg) - threshold;
+    best_margin_ = std::max(best_margin_, margin);
     if (margin < 0) return margin;
+    if (seg.hik) {
+      descriptor_.resize(kSlbpDims);
+      window_descriptor(cells_, {x, y}, descriptor_.data());
+      const float second = seg.hik->decision(descriptor_.data()) - seg.hik->threshold -
+                           params_.threshold_offset;
+      if (second < 0) return margin;  // near a head for the coarse search, not one
+      margin = second;
+    }
     Candidate c;
     c.image = map_back(x + kCentre, y + kCentre);
     c.floor = calib.image_to_floor(c.image, win.head_height_m);

@@ -89,10 +89,99 @@ Linear train_linear(const cv::Mat& pos, const cv::Mat& neg, double c) {
 PatchScore score_rows(const HeadSegment& s, const cv::Mat& pos, const cv::Mat& neg) {
   PatchScore score;
   for (int r = 0; r < pos.rows; ++r)
-    (HeadModel::decision(s, pos.ptr<float>(r)) >= s.threshold ? score.tp : score.fn) += 1;
+    (HeadModel::margin(s, pos.ptr<float>(r)) >= 0 ? score.tp : score.fn) += 1;
   for (int r = 0; r < neg.rows; ++r)
-    (HeadModel::decision(s, neg.ptr<float>(r)) >= s.threshold ? score.fp : score.tn) += 1;
+    (HeadModel::margin(s, neg.ptr<float>(r)) >= 0 ? score.fp : score.tn) += 1;
   return score;
+}
+
+// The threshold with the best F1 over decision values of positives and negatives, where
+// `missed` more positives are already lost (stopped by an earlier stage).
+float best_f1_threshold(std::vector<std::pair<float, bool>> d, int positives, int missed) {
+  std::sort(d.begin(), d.end(), [](auto& a, auto& b) { return a.first > b.first; });
+  int tp = 0, fp = 0;
+  double best_f1 = -1;
+  float best = 0;
+  for (size_t i = 0; i < d.size(); ++i) {
+    (d[i].second ? tp : fp) += 1;
+    if (i + 1 < d.size() && d[i + 1].first == d[i].first) continue;
+    const double f1 = 2.0 * tp / (2.0 * tp + fp + (positives - tp) + missed);
+    if (f1 > best_f1) {
+      best_f1 = f1;
+      // Halfway to the next lower value, so that small numeric differences between the
+      // trainer and the detector's fast path do not flip a sample.
+      best = i + 1 < d.size() ? 0.5f * (d[i].first + d[i + 1].first) : d[i].first - 1e-3f;
+    }
+  }
+  return best;
+}
+
+// A histogram-intersection-kernel C-SVC as per-dimension tables (HikStage).
+HikStage train_hik(const cv::Mat& pos, const cv::Mat& neg, double c, int* support_vectors) {
+  cv::Mat samples;
+  cv::vconcat(pos, neg, samples);
+  cv::Mat labels(samples.rows, 1, CV_32S, cv::Scalar(-1));
+  labels.rowRange(0, pos.rows).setTo(1);
+  auto svm = cv::ml::SVM::create();
+  svm->setType(cv::ml::SVM::C_SVC);
+  svm->setKernel(cv::ml::SVM::INTER);
+  svm->setC(c);
+  svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER + cv::TermCriteria::EPS,
+                                        100000, 1e-4));
+  svm->train(cv::ml::TrainData::create(samples, cv::ml::ROW_SAMPLE, labels));
+  const cv::Mat sv = svm->getSupportVectors();
+  cv::Mat alpha, idx;
+  const double rho = svm->getDecisionFunction(0, alpha, idx);
+  *support_vectors = sv.rows;
+  HikStage h;
+  h.bias = static_cast<float>(-rho);
+  h.table.assign(static_cast<size_t>(kSlbpDims) * kHikKnots, 0.0f);
+  std::vector<double> acc(static_cast<size_t>(kHikKnots));
+  for (int k = 0; k < kSlbpDims; ++k) {
+    std::fill(acc.begin(), acc.end(), 0.0);
+    for (int i = 0; i < alpha.cols * alpha.rows; ++i) {
+      const double a = alpha.at<double>(i);
+      const float v = sv.at<float>(idx.at<int>(i), k);
+      for (int j = 0; j < kHikKnots; ++j)
+        acc[static_cast<size_t>(j)] += a * std::min<double>(v, double(j) / (kHikKnots - 1));
+    }
+    for (int j = 0; j < kHikKnots; ++j)
+      h.table[static_cast<size_t>(k) * kHikKnots + static_cast<size_t>(j)] =
+          static_cast<float>(acc[static_cast<size_t>(j)]);
+  }
+  // As for the linear stage: the orientation under which positives score higher.
+  double mp = 0, mn = 0;
+  for (int r = 0; r < pos.rows; ++r) mp += h.decision(pos.ptr<float>(r));
+  for (int r = 0; r < neg.rows; ++r) mn += h.decision(neg.ptr<float>(r));
+  if (mp / std::max(1, pos.rows) < mn / std::max(1, neg.rows)) {
+    for (float& v : h.table) v = -v;
+    h.bias = -h.bias;
+  }
+  return h;
+}
+
+// Rows of m whose linear decision under s is >= gate, at most `limit` (the highest first
+// when `hardest`, else evenly spread).
+cv::Mat rows_passing(const HeadSegment& s, const cv::Mat& m, float gate, int limit, bool hardest) {
+  std::vector<std::pair<float, int>> pass;
+  for (int r = 0; r < m.rows; ++r) {
+    const float d = HeadModel::decision(s, m.ptr<float>(r));
+    if (d >= gate) pass.emplace_back(d, r);
+  }
+  if (hardest) {
+    std::sort(pass.begin(), pass.end(), [](auto& a, auto& b) {
+      return a.first != b.first ? a.first > b.first : a.second < b.second;
+    });
+    if (pass.size() > static_cast<size_t>(limit)) pass.resize(static_cast<size_t>(limit));
+  } else if (pass.size() > static_cast<size_t>(limit)) {
+    std::vector<std::pair<float, int>> spread;
+    for (int i = 0; i < limit; ++i)
+      spread.push_back(pass[static_cast<size_t>(i) * pass.size() / static_cast<size_t>(limit)]);
+    pass = std::move(spread);
+  }
+  cv::Mat out(static_cast<int>(pass.size()), kSlbpDims, CV_32F);
+  for (size_t i = 0; i < pass.size(); ++i) m.row(pass[i].second).copyTo(out.row(static_cast<int>(i)));
+  return out;
 }
 
 // The threshold with the best F1 on (pos, neg); ties: the higher (fewer false positives).
@@ -323,6 +412,44 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
                                   config.validation_negatives);
     const cv::Mat vpos = descriptors(val.positives, false), vneg = descriptors(val.negatives, false);
     seg.threshold = best_threshold(seg, vpos, vneg);
+    sr.validation_linear = score_rows(seg, vpos, vneg);
+    if (config.hik) {
+      // The gate: the linear threshold that keeps gate_recall of the validation positives.
+      std::vector<float> pd;
+      for (int r = 0; r < vpos.rows; ++r) pd.push_back(HeadModel::decision(seg, vpos.ptr<float>(r)));
+      std::sort(pd.begin(), pd.end());
+      const size_t cut = static_cast<size_t>((1.0 - config.gate_recall) * static_cast<double>(pd.size()));
+      const float gate = pd.empty() ? seg.threshold : std::min(seg.threshold, pd[std::min(cut, pd.size() - 1)] - 1e-3f);
+      const PatchSet fresh = make_set(config, s, kPool, 99, 1, config.pool_negatives);
+      cv::Mat all_neg;
+      cv::vconcat(neg, descriptors(fresh.negatives, false), all_neg);
+      const cv::Mat hp = rows_passing(seg, pos, gate, config.hik_max_positives, false);
+      const cv::Mat hn = rows_passing(seg, all_neg, gate, config.hik_max_negatives, true);
+      if (hp.rows > 0 && hn.rows > 0) {
+        HeadSegment cascade = seg;
+        cascade.threshold = gate;
+        cascade.hik = train_hik(hp, hn, config.hik_c, &sr.hik_support_vectors);
+        // Its threshold: the best F1 on the validation windows through the gate.
+        std::vector<std::pair<float, bool>> d;
+        int missed = 0;
+        for (int r = 0; r < vpos.rows; ++r) {
+          if (HeadModel::decision(cascade, vpos.ptr<float>(r)) < gate) ++missed;
+          else d.emplace_back(cascade.hik->decision(vpos.ptr<float>(r)), true);
+        }
+        for (int r = 0; r < vneg.rows; ++r)
+          if (HeadModel::decision(cascade, vneg.ptr<float>(r)) >= gate)
+            d.emplace_back(cascade.hik->decision(vneg.ptr<float>(r)), false);
+        cascade.hik->threshold = best_f1_threshold(d, vpos.rows - missed, missed);
+        HeadModel tmp;
+        tmp.window = config.window;
+        tmp.segments.push_back(cascade);
+        cascade = HeadModel::parse(tmp.to_json(), "(in memory)")->segments[0];
+        if (score_rows(cascade, vpos, vneg).f1() > sr.validation_linear.f1()) {
+          seg = std::move(cascade);
+          sr.hik = true;
+        }
+      }
+    }
     {
       HeadModel tmp;
       tmp.window = config.window;
@@ -344,8 +471,8 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
         sr.held_out_by_kind.emplace_back(kind, PatchScore{});
         it = std::prev(sr.held_out_by_kind.end());
       }
-      (HeadModel::decision(seg, hneg.ptr<float>(static_cast<int>(r))) >= seg.threshold ? it->second.fp
-                                                                                        : it->second.tn) += 1;
+      (HeadModel::margin(seg, hneg.ptr<float>(static_cast<int>(r))) >= 0 ? it->second.fp
+                                                                          : it->second.tn) += 1;
     }
     rep.held_out.tp += sr.held_out.tp;
     rep.held_out.fp += sr.held_out.fp;
@@ -353,10 +480,12 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
     rep.held_out.tn += sr.held_out.tn;
     sr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     spdlog::info("segment [{}, {}) deg: {} positives, negatives per round {}, threshold {:.3f}, "
+                 "validation F1 linear {:.4f} / model {:.4f} (HIK stage: {}, {} support vectors), "
                  "held-out precision {:.4f} recall {:.4f} ({:.1f} s)",
                  sr.min_tilt_deg, sr.max_tilt_deg, sr.positives,
-                 fmt::join(sr.negatives_per_round, "/"), sr.threshold, sr.held_out.precision(),
-                 sr.held_out.recall(), sr.seconds);
+                 fmt::join(sr.negatives_per_round, "/"), sr.threshold, sr.validation_linear.f1(),
+                 sr.validation.f1(), sr.hik ? "kept" : "not kept", sr.hik_support_vectors,
+                 sr.held_out.precision(), sr.held_out.recall(), sr.seconds);
     model.segments.push_back(std::move(seg));
     rep.segments.push_back(std::move(sr));
   }

@@ -19,6 +19,7 @@
 
 #include <cstdint>
 #include <filesystem>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -33,11 +34,29 @@
 
 namespace throng::vision {
 
+// Second stage of the cascade (seed 001): a histogram-intersection-kernel SVM,
+// K(a, b) = sum_k min(a_k, b_k), on the windows the linear stage lets through. Its decision
+// sum_i alpha_i K(sv_i, x) + bias is additive over dimensions, sum_k h_k(x_k) + bias with
+// h_k(s) = sum_i alpha_i min(s, sv_ik) piecewise linear and concave in s (Maji, Berg and
+// Malik, CVPR 2008), so it is kept as h_k sampled at kHikKnots points of [0, 1] (a descriptor's
+// values lie there) and read by linear interpolation: 1160 look-ups a window, whatever the
+// number of support vectors.
+inline constexpr int kHikKnots = 17;
+struct HikStage {
+  std::vector<float> table;  // kSlbpDims x kHikKnots, dimension-major
+  float bias = 0;
+  float threshold = 0;  // a window passing the linear stage is a head when decision >= this
+  [[nodiscard]] float decision(const float* descriptor) const;
+};
+
 struct HeadSegment {
   float max_tilt_deg = 90;  // people seen at tilts below this (and above the previous segment's)
-  float bias = 0;           // decision value = weights . descriptor + bias
-  float threshold = 0;      // a window is a head when its decision value >= threshold
+  float bias = 0;           // linear decision value = weights . descriptor + bias
+  // A window is a head when its linear decision is >= threshold (and, with a second stage,
+  // its HIK decision >= hik->threshold: the linear threshold is then a gate set for recall).
+  float threshold = 0;
   std::vector<float> weights;  // kSlbpDims
+  std::optional<HikStage> hik;
 };
 
 struct HeadModel {
@@ -50,6 +69,9 @@ struct HeadModel {
   [[nodiscard]] size_t segment_index(double tilt_deg) const;
   // weights . descriptor + bias of one 1160-D descriptor.
   [[nodiscard]] static float decision(const HeadSegment& segment, const float* descriptor);
+  // The cascade's verdict as a margin: >= 0 a head. The last stage's decision minus its
+  // threshold; a window the linear gate stops gets its (negative) linear margin.
+  [[nodiscard]] static float margin(const HeadSegment& segment, const float* descriptor);
 
   // Errors name the file: NotFound (missing), BadInput (not JSON, wrong format or version,
   // another feature layout, wrong weight count, non-finite values, unordered segments).
@@ -81,6 +103,20 @@ struct HeadDetectorParams {
   // position; the heads are good positions, and windows on a person's shoulders, arms or
   // legs score high often enough that without this a person would come out as several.
   bool cap_by_area = true;
+  // With cap_by_area: a region with fewer heads than people gets the blob detections (blobs.hpp)
+  // that are at least fill_min_m from every head found, up to its count; a region in which no
+  // head was found is dropped (reject_headless: a bag, a cart, a shadow) unless its best
+  // window came within headless_min_margin of the threshold (a person whose head scored just
+  // under it), or filled too.
+  bool fill_from_blobs = true;
+  // > 0: instead of the above, the region's blob detections are the people, each moved to the
+  // best head found within snap_m of it on the floor (heads give the position, the area the
+  // count; the image box stays the blob's, the person's extent); a headless region is dropped
+  // as above.
+  float snap_m = 0.35f;  // [0, 2]
+  bool reject_headless = true;
+  float headless_min_margin = -1.0f;
+  float fill_min_m = 0.45f;  // (0, 2]
   // Coarse to fine: windows 2 strides apart first, then the neighbours of those within this
   // much of the threshold (decision units). < 0: every window at one stride.
   float coarse_slack = 0.6f;
@@ -107,6 +143,8 @@ public:
   // The same from cell histograms (top_left on the cells' lattice): what detect() uses.
   static float window_decision(const SlbpCells& cells, cv::Point top_left,
                                const HeadSegment& segment);
+  // The window's 1160-D descriptor from cell histograms (for the second stage).
+  static void window_descriptor(const SlbpCells& cells, cv::Point top_left, float* out);
 
   // Windows scored in the last detect() (for the speed figures).
   [[nodiscard]] int64_t windows_scored() const { return windows_; }
@@ -123,6 +161,7 @@ private:
   };
   void search_region(const cv::Mat& gray, const cv::Mat& clean_mask, const Calibration& calib,
                      const cv::Rect& bbox, cv::Point2f centroid, int max_heads);
+  void snap_region(const cv::Rect& bbox);
   // Greedy non-maximum suppression of `in` on the floor, best first, at most `limit` kept.
   void suppress(std::vector<Candidate>& in, size_t limit, std::vector<Candidate>& out) const;
 
@@ -131,6 +170,9 @@ private:
   BlobParams blobs_;
   std::vector<Candidate> region_candidates_, kept_;
   std::vector<uint8_t> visited_;
+  std::vector<Detection> blob_detections_;
+  float best_margin_ = 0;  // of the region being searched, linear stage
+  std::vector<float> descriptor_;
   cv::Mat canon_, canon_fg_, codes_;
   SlbpCells cells_;
   cv::Mat fg_integral_;

@@ -24,24 +24,33 @@ namespace throng::vision {
 struct HeadTrainConfig {
   uint64_t seed = 1;
   // Segment edges, degrees of view tilt: segments [e0, e1), [e1, e2), ...
-  std::vector<float> segment_edges_deg{0, 25, 45, 70};
-  int positives = 2500;          // per segment, before mirroring
-  int initial_negatives = 4000;  // N1, per segment
-  int pool_negatives = 8000;     // each mining round's fresh pool, per segment
+  std::vector<float> segment_edges_deg{0, 30, 70};
+  int positives = 1500;          // per segment, before mirroring
+  int initial_negatives = 3000;  // N1, per segment
+  int pool_negatives = 3000;     // each mining round's fresh pool, per segment
   int max_hard_per_round = 3000;
   int rounds = 2;                // mining rounds after L1
-  int validation_positives = 600, validation_negatives = 2400;
-  int held_out_positives = 1000, held_out_negatives = 4000;
+  int validation_positives = 400, validation_negatives = 1200;
+  int held_out_positives = 600, held_out_negatives = 1800;
   double c = 0.05;               // SVM soft-margin C
   // Windows from synthetic-camera footage (synthetic.hpp; clips of their own seeds, varied
   // camera height, lens, crowd, lights): positives at the true heads, negatives everywhere on
   // and around people but away from heads, as the detector meets them in a region. The
   // patch generator's people stand alone or in small groups; footage adds what a region of
   // several people walking together looks like, window by window. 0 clips: patches only.
-  int footage_clips = 8;          // per set (training, each mining round); validation, held-out
+  int footage_clips = 10;         // per set (training, each mining round); validation, held-out
   int footage_frames = 24;        // frames used per clip (one every footage_step)
   int footage_step = 12;
   int footage_negatives_per_frame = 60;
+  // The cascade's second stage (head_detector.hpp, HikStage): trained on the positives and
+  // the negatives the final linear stage lets through once its threshold is lowered to keep
+  // gate_recall of the validation positives, from every negative set so far and a fresh pool;
+  // kept only when it raises the validation F1.
+  // Measured not to pay off on the shipped settings (docs/vision.md): off unless asked for.
+  bool hik = false;
+  double gate_recall = 0.99;
+  int hik_max_positives = 3000, hik_max_negatives = 4000;
+  double hik_c = 1.0;
   HeadWindowParams window;
 };
 
@@ -64,6 +73,9 @@ struct SegmentTrainReport {
   int positives = 0;                  // mirrored included
   std::vector<int> negatives_per_round;  // |N1|, |N2|, ...
   float threshold = 0;
+  bool hik = false;  // the second stage paid off and is in the model
+  int hik_support_vectors = 0;
+  PatchScore validation_linear;  // the linear stage alone, at its own best threshold
   PatchScore validation, held_out;
   std::vector<std::pair<std::string, PatchScore>> held_out_by_kind;  // negatives' kinds: fp/tn
   double seconds = 0;
