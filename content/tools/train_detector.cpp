@@ -7,12 +7,12 @@
 #include <iostream>
 #include <sstream>
 
-#include <CLI/CLI.hpp>
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgcodecs.hpp>
-#include <spdlog/spdlog.h>
 
 #include "throng/vision/head_training.hpp"
 
@@ -21,8 +21,13 @@ namespace tv = throng::vision;
 namespace {
 
 nlohmann::json score_json(const tv::PatchScore& s) {
-  return {{"precision", s.precision()}, {"recall", s.recall()}, {"f1", s.f1()},
-          {"tp", s.tp}, {"fp", s.fp}, {"fn", s.fn}, {"tn", s.tn}};
+  return {{"precision", s.precision()},
+          {"recall", s.recall()},
+          {"f1", s.f1()},
+          {"tp", s.tp},
+          {"fp", s.fp},
+          {"fn", s.fn},
+          {"tn", s.tn}};
 }
 
 }  // namespace
@@ -91,9 +96,8 @@ int main(int argc, char** argv) {
     std::fprintf(stderr, "throng-train-detector: %s\n", model.error().message.c_str());
     return model.error().code == tv::ErrorCode::BadInput ? 2 : 3;
   }
-  model->provenance = fmt::format(
-      "{} (held-out precision {:.4f}, recall {:.4f})", command.str(),
-      report.held_out.precision(), report.held_out.recall());
+  model->provenance = fmt::format("{} (held-out precision {:.4f}, recall {:.4f})", command.str(),
+                                  report.held_out.precision(), report.held_out.recall());
   if (tv::Status ok = model->save(out); !ok) {
     std::fprintf(stderr, "throng-train-detector: %s\n", ok.error().message.c_str());
     return 3;

@@ -19,8 +19,11 @@ tv::VisionConfig shipped_config() {
   return config ? *config : tv::VisionConfig{};
 }
 
-// Floors for the head detector (filled from the measurements in docs/vision.md).
-constexpr double kHeadMinMota = 0.80, kHeadMeanMota = 0.85, kHeadMeanIdf1 = 0.80, kHeadMeanF1 = 0.88;
+// Floors for the head detector, a few points under what was measured (docs/vision.md): MOTA
+// 0.889 / 0.865, IDF1 0.814 / 0.845, detection F1 0.893 / 0.890 on seeds 11 / 33. The issue's
+// targets (0.92, 0.9, 0.95) are not met.
+constexpr double kHeadMinMota = 0.83, kHeadMeanMota = 0.85, kHeadMeanIdf1 = 0.80,
+                 kHeadMeanF1 = 0.87;
 
 }  // namespace
 

@@ -109,7 +109,8 @@ TEST(HeadTraining, TheShippedModelScoresPatchesItNeverSaw) {
     p.window = model->window;
     lo = model->segments[s].max_tilt_deg;
     const tv::PatchSet set = tv::generate_patches(p);
-    const tv::PatchScore score = tv::score_patches(model->segments[s], set.positives, set.negatives);
+    const tv::PatchScore score =
+        tv::score_patches(model->segments[s], set.positives, set.negatives);
     std::printf("segment %zu: precision %.3f recall %.3f\n", s, score.precision(), score.recall());
     all.tp += score.tp, all.fp += score.fp, all.fn += score.fn, all.tn += score.tn;
   }

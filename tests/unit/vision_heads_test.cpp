@@ -122,12 +122,6 @@ TEST(HeadDetector, FastWindowScoreEqualsTheDescriptorsDecision) {
   const tv::SlbpIntegral integral(codes);
   const tv::HeadModel m = random_model(9, 1);
   std::vector<float> desc(tv::kSlbpDims);
-  for (const cv::Point at : {cv::Point(0, 0), cv::Point(7, 11), cv::Point(88, 58)}) {
-    tv::slbp_descriptor(integral, at, desc.data());
-    const float slow = tv::HeadModel::decision(m.segments[0], desc.data());
-    const float fast = tv::HeadDetector::window_decision(integral, at, m.segments[0]);
-    EXPECT_NEAR(fast, slow, 1e-3f * (1 + std::abs(slow))) << at;
-  }
   // Cell histograms on lattices of 1, 2 and 4 pixels give the same decisions.
   for (int stride : {1, 2, 4}) {
     tv::SlbpCells cells;
@@ -139,6 +133,10 @@ TEST(HeadDetector, FastWindowScoreEqualsTheDescriptorsDecision) {
       EXPECT_NEAR(tv::HeadDetector::window_decision(cells, at, m.segments[0]), slow,
                   1e-3f * (1 + std::abs(slow)))
           << at << " stride " << stride;
+      // And the descriptor built from the cells is the integral's.
+      std::vector<float> from_cells(tv::kSlbpDims);
+      tv::HeadDetector::window_descriptor(cells, at, from_cells.data());
+      for (size_t k = 0; k < from_cells.size(); k += 37) EXPECT_NEAR(from_cells[k], desc[k], 1e-5f);
     }
   }
 }
@@ -154,7 +152,8 @@ TEST(HeadWindow, CanonicalTransformScalesAndTurnsThePersonUp) {
   ASSERT_GT(head.x, feet.x);
   const cv::Matx23d a = tv::canonical_transform(calib, floor, head, {20, 20}, p);
   auto apply = [&](cv::Point2f q) {
-    return cv::Point2d(a(0, 0) * q.x + a(0, 1) * q.y + a(0, 2), a(1, 0) * q.x + a(1, 1) * q.y + a(1, 2));
+    return cv::Point2d(a(0, 0) * q.x + a(0, 1) * q.y + a(0, 2),
+                       a(1, 0) * q.x + a(1, 1) * q.y + a(1, 2));
   };
   EXPECT_NEAR(apply(head).x, 20, 1e-6);
   EXPECT_NEAR(apply(head).y, 20, 1e-6);
@@ -269,8 +268,9 @@ TEST(HeadDetector, SnapsBlobDetectionsToHeadsAndDropsHeadlessRegions) {
 TEST(VisionConfigHeads, ReadsTheDetectorAndResolvesTheModelNextToTheConfig) {
   const auto dir = std::filesystem::temp_directory_path() / "throng_heads_cfg";
   std::filesystem::create_directories(dir);
-  const auto file = temp_file("throng_heads_cfg/v.json",
-                              R"({"detector": "slbp", "heads": {"model": "m.json", "nms_m": 0.4}})");
+  const auto file =
+      temp_file("throng_heads_cfg/v.json",
+                R"({"detector": "slbp", "heads": {"model": "m.json", "nms_m": 0.4}})");
   auto c = tv::load_vision_config(file);
   ASSERT_TRUE(c) << c.error().message;
   EXPECT_EQ(c->detector, "slbp");

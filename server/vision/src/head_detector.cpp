@@ -22,8 +22,8 @@ constexpr int kVersion = 1;
 
 // The feature layout this build computes; a model for any other is refused.
 json feature_layout() {
-  return json{{"descriptor", "slbp"}, {"lbp", "8,1"},         {"bins", kSlbpBins},
-              {"window", kSlbpWindow}, {"grids", {2, 4}},      {"normalisation", "l1-sqrt"},
+  return json{{"descriptor", "slbp"},  {"lbp", "8,1"},    {"bins", kSlbpBins},
+              {"window", kSlbpWindow}, {"grids", {2, 4}}, {"normalisation", "l1-sqrt"},
               {"dims", kSlbpDims}};
 }
 
@@ -96,7 +96,8 @@ Result<HeadModel> HeadModel::parse(const std::string& text, const std::string& o
   }
   try {
     if (!j.is_object() || j.value("format", "") != kFormat)
-      return bad(origin, fmt::format("not a head detector model (\"format\" is not \"{}\")", kFormat));
+      return bad(origin,
+                 fmt::format("not a head detector model (\"format\" is not \"{}\")", kFormat));
     const int version = j.at("version").get<int>();
     if (version != kVersion)
       return bad(origin, fmt::format("version {}, this build reads version {}", version, kVersion));
@@ -242,7 +243,8 @@ Status validate_head_params(const HeadDetectorParams& p) {
   if (p.min_region_px < 0) return out_of_range("min_region_px", p.min_region_px, ">= 0");
   if (p.extra_per_region < 0 || p.extra_per_region > 8)
     return out_of_range("extra_per_region", p.extra_per_region, "[0, 8]");
-  if (!(p.fill_min_m > 0 && p.fill_min_m <= 2)) return out_of_range("fill_min_m", p.fill_min_m, "(0, 2]");
+  if (!(p.fill_min_m > 0 && p.fill_min_m <= 2))
+    return out_of_range("fill_min_m", p.fill_min_m, "(0, 2]");
   if (!(p.snap_m >= 0 && p.snap_m <= 2)) return out_of_range("snap_m", p.snap_m, "[0, 2]");
   if (!(p.coarse_slack <= 10)) return out_of_range("coarse_slack", p.coarse_slack, "<= 10");
   if (!(p.roi_margin >= 0 && p.roi_margin <= 2))
@@ -250,38 +252,8 @@ Status validate_head_params(const HeadDetectorParams& p) {
   return Ok{};
 }
 
-float HeadDetector::window_decision(const SlbpIntegral& integral, cv::Point top_left,
-                                   const HeadSegment& segment) {
-  // Seed eq. 6 per region, rearranged: w . sqrt(v / (|v|_1 + e)) = (w . sqrt(v)) /
-  // sqrt(|v|_1 + e), with sqrt(v) from a table: no division or sqrt per bin.
-  const auto& sq = sqrt_table();
-  const float* w = segment.weights.data();
-  std::array<int32_t, kSlbpBins> h{};
-  double acc = segment.bias;
-  int region = 0;
-  for (int grid : {2, 4}) {
-    const int side = kSlbpWindow / grid;
-    for (int gy = 0; gy < grid; ++gy) {
-      for (int gx = 0; gx < grid; ++gx, ++region) {
-        integral.histogram(
-            cv::Rect(top_left.x + gx * side, top_left.y + gy * side, side, side), h.data());
-        int l1 = 0;
-        float dot = 0;
-        const float* wr = w + region * kSlbpBins;
-        for (int k = 0; k < kSlbpBins; ++k) {
-          const auto c = static_cast<size_t>(h[static_cast<size_t>(k)]);
-          l1 += h[static_cast<size_t>(k)];
-          dot += wr[k] * sq[c];
-        }
-        if (l1 > 0) acc += dot / std::sqrt(static_cast<double>(l1) + 1e-6);
-      }
-    }
-  }
-  return static_cast<float>(acc);
-}
-
 float HeadDetector::window_decision(const SlbpCells& cells, cv::Point top_left,
-                                   const HeadSegment& segment) {
+                                    const HeadSegment& segment) {
   const auto& sq = sqrt_table();
   const float* w = segment.weights.data();
   constexpr int kCell = SlbpCells::kCell;
@@ -377,11 +349,20 @@ void HeadDetector::suppress(std::vector<Candidate>& in, size_t limit,
   }
 }
 
+HeadDetector::Candidate HeadDetector::stand_in(const Detection& blob) {
+  Candidate c;
+  c.image = blob.image_point;
+  c.floor = blob.floor;
+  c.box = blob.box;
+  c.margin = kFillMargin;
+  return c;
+}
+
 void HeadDetector::snap_region(const cv::Rect& bbox) {
   kept_.clear();
   suppress(region_candidates_, region_candidates_.size(), kept_);
-  const bool evidence = !kept_.empty() || !params_.reject_headless ||
-                        best_margin_ >= params_.headless_min_margin;
+  const bool evidence =
+      !kept_.empty() || !params_.reject_headless || best_margin_ >= params_.headless_min_margin;
   if (!evidence) return;
   // The region's blob detections, each moved to the best head within snap_m of it (greedy,
   // nearest pairs first); a blob with no head near keeps its own position.
@@ -424,12 +405,7 @@ void HeadDetector::snap_region(const cv::Rect& bbox) {
       c.box = b.box;
       candidates_.push_back(c);
     } else {
-      Candidate c;
-      c.image = b.image_point;
-      c.floor = b.floor;
-      c.box = b.box;
-      c.margin = kFillMargin;
-      candidates_.push_back(c);
+      candidates_.push_back(stand_in(b));
     }
   }
 }
@@ -442,14 +418,16 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
       clean_mask.type() != CV_8UC1 || model_.segments.empty()) {
     return {};
   }
-  const int n = cv::connectedComponentsWithStats(clean_mask, labels_, stats_, centroids_, 8, CV_32S);
+  const int n =
+      cv::connectedComponentsWithStats(clean_mask, labels_, stats_, centroids_, 8, CV_32S);
   const bool snap = params_.snap_m > 0;
   const bool fill = !snap && params_.cap_by_area && params_.fill_from_blobs;
   if (fill || snap) blob_detections_ = find_blobs_in_clean_mask(clean_mask, calib, blobs_);
   for (int i = 1; i < n; ++i) {
     if (stats_.at<int>(i, cv::CC_STAT_AREA) < params_.min_region_px) continue;
     const cv::Rect bbox(stats_.at<int>(i, cv::CC_STAT_LEFT), stats_.at<int>(i, cv::CC_STAT_TOP),
-                        stats_.at<int>(i, cv::CC_STAT_WIDTH), stats_.at<int>(i, cv::CC_STAT_HEIGHT));
+                        stats_.at<int>(i, cv::CC_STAT_WIDTH),
+                        stats_.at<int>(i, cv::CC_STAT_HEIGHT));
     const cv::Point2f centroid(static_cast<float>(centroids_.at<double>(i, 0)),
                                static_cast<float>(centroids_.at<double>(i, 1)));
     int max_heads = 64, people = 0;
@@ -485,19 +463,13 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
       if (missing == 0) break;
       const cv::Point2f mid(b.box.x + b.box.width / 2, b.box.y + b.box.height / 2);
       if (!bbox.contains(cv::Point(static_cast<int>(mid.x), static_cast<int>(mid.y)))) continue;
-      const bool near_head = std::any_of(
-          candidates_.begin() + static_cast<std::ptrdiff_t>(first), candidates_.end(),
-          [&](const Candidate& c) {
-            const cv::Point2f d = c.floor - b.floor;
-            return d.dot(d) < r2;
-          });
+      const bool near_head = std::any_of(candidates_.begin() + static_cast<std::ptrdiff_t>(first),
+                                         candidates_.end(), [&](const Candidate& c) {
+                                           const cv::Point2f d = c.floor - b.floor;
+                                           return d.dot(d) < r2;
+                                         });
       if (near_head) continue;
-      Candidate c;
-      c.image = b.image_point;
-      c.floor = b.floor;
-      c.box = b.box;
-      c.margin = kFillMargin;
-      candidates_.push_back(c);
+      candidates_.push_back(stand_in(b));
       --missing;
     }
   }
@@ -537,8 +509,8 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
   const double x0 = bbox.x - grow, y0 = bbox.y - grow;
   const double x1 = bbox.x + bbox.width + grow, y1 = bbox.y + bbox.height + grow;
   double cmin_x = 1e30, cmin_y = 1e30, cmax_x = -1e30, cmax_y = -1e30;
-  for (const cv::Point2d p : {cv::Point2d(x0, y0), cv::Point2d(x1, y0), cv::Point2d(x0, y1),
-                              cv::Point2d(x1, y1)}) {
+  for (const cv::Point2d p :
+       {cv::Point2d(x0, y0), cv::Point2d(x1, y0), cv::Point2d(x0, y1), cv::Point2d(x1, y1)}) {
     const double cx = a(0, 0) * p.x + a(0, 1) * p.y + a(0, 2);
     const double cy = a(1, 0) * p.x + a(1, 1) * p.y + a(1, 2);
     cmin_x = std::min(cmin_x, cx), cmax_x = std::max(cmax_x, cx);
@@ -549,7 +521,8 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
   const double half_w = std::min(cmax_x - cmin_x, kMaxSide) / 2 + 1;
   const double half_h = std::min(cmax_y - cmin_y, kMaxSide) / 2 + 1;
   const double mid_x = (cmin_x + cmax_x) / 2, mid_y = (cmin_y + cmax_y) / 2;
-  const cv::Size size(static_cast<int>(std::ceil(2 * half_w)), static_cast<int>(std::ceil(2 * half_h)));
+  const cv::Size size(static_cast<int>(std::ceil(2 * half_w)),
+                      static_cast<int>(std::ceil(2 * half_h)));
   if (size.width < kSlbpWindow + 2 || size.height < kSlbpWindow + 2) return;
   a(0, 2) += half_w - mid_x;
   a(1, 2) += half_h - mid_y;
@@ -562,12 +535,14 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
   cv::Matx23d to_image;
   cv::invertAffineTransform(a, to_image);
   auto map_back = [&](double cx, double cy) {
-    return cv::Point2f(static_cast<float>(to_image(0, 0) * cx + to_image(0, 1) * cy + to_image(0, 2)),
-                       static_cast<float>(to_image(1, 0) * cx + to_image(1, 1) * cy + to_image(1, 2)));
+    return cv::Point2f(
+        static_cast<float>(to_image(0, 0) * cx + to_image(0, 1) * cy + to_image(0, 2)),
+        static_cast<float>(to_image(1, 0) * cx + to_image(1, 1) * cy + to_image(1, 2)));
   };
 
   constexpr int kCentre = kSlbpWindow / 2, kQuarter = kSlbpWindow / 4;
-  const int min_fg = static_cast<int>(std::ceil(params_.min_foreground * 255.0 * kCentre * kCentre));
+  const int min_fg =
+      static_cast<int>(std::ceil(params_.min_foreground * 255.0 * kCentre * kCentre));
   // Windows start one stride in, so that their LBP codes see real neighbours; on the cells'
   // lattice. Coarse to fine: windows two strides apart first; around each that comes within
   // coarse_slack of the threshold, its eight neighbours one stride away. A head's decision
@@ -598,8 +573,8 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
     if (seg.hik) {
       descriptor_.resize(kSlbpDims);
       window_descriptor(cells_, {x, y}, descriptor_.data());
-      const float second = seg.hik->decision(descriptor_.data()) - seg.hik->threshold -
-                           params_.threshold_offset;
+      const float second =
+          seg.hik->decision(descriptor_.data()) - seg.hik->threshold - params_.threshold_offset;
       if (second < 0) return margin;  // near a head for the coarse search, not one
       margin = second;
     }
@@ -608,9 +583,9 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
     c.floor = calib.image_to_floor(c.image, win.head_height_m);
     if (!std::isfinite(c.floor.x) || !std::isfinite(c.floor.y)) return margin;
     float bx0 = 1e30f, by0 = 1e30f, bx1 = -1e30f, by1 = -1e30f;
-    for (const cv::Point2f p : {map_back(x, y), map_back(x + kSlbpWindow, y),
-                                map_back(x, y + kSlbpWindow),
-                                map_back(x + kSlbpWindow, y + kSlbpWindow)}) {
+    for (const cv::Point2f p :
+         {map_back(x, y), map_back(x + kSlbpWindow, y), map_back(x, y + kSlbpWindow),
+          map_back(x + kSlbpWindow, y + kSlbpWindow)}) {
       bx0 = std::min(bx0, p.x), bx1 = std::max(bx1, p.x);
       by0 = std::min(by0, p.y), by1 = std::max(by1, p.y);
     }

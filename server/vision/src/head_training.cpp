@@ -8,10 +8,10 @@
 #include <numeric>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <opencv2/core.hpp>
 #include <opencv2/imgproc.hpp>
 #include <opencv2/ml.hpp>
-#include <spdlog/spdlog.h>
 
 namespace throng::vision {
 
@@ -51,19 +51,35 @@ struct Linear {
   }
 };
 
-// A linear C-SVC on positives (label +1) and negatives (-1), as w . x + b.
-Linear train_linear(const cv::Mat& pos, const cv::Mat& neg, double c) {
+// A C-SVC with `kernel` trained on positives (label +1) and negatives (-1).
+cv::Ptr<cv::ml::SVM> train_svm(const cv::Mat& pos, const cv::Mat& neg, int kernel, double c) {
   cv::Mat samples;
   cv::vconcat(pos, neg, samples);
   cv::Mat labels(samples.rows, 1, CV_32S, cv::Scalar(-1));
   labels.rowRange(0, pos.rows).setTo(1);
   auto svm = cv::ml::SVM::create();
   svm->setType(cv::ml::SVM::C_SVC);
-  svm->setKernel(cv::ml::SVM::LINEAR);
+  svm->setKernel(kernel);
   svm->setC(c);
-  svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER + cv::TermCriteria::EPS,
-                                        100000, 1e-4));
+  svm->setTermCriteria(
+      cv::TermCriteria(cv::TermCriteria::MAX_ITER + cv::TermCriteria::EPS, 100000, 1e-4));
   svm->train(cv::ml::TrainData::create(samples, cv::ml::ROW_SAMPLE, labels));
+  return svm;
+}
+
+// OpenCV orders the classes by label, so which side of a decision is "positive" depends on
+// its internals: `negate` the stage when the positives score lower on average.
+template <class Stage, class Negate>
+void orient(const Stage& stage, const cv::Mat& pos, const cv::Mat& neg, Negate&& negate) {
+  double mp = 0, mn = 0;
+  for (int r = 0; r < pos.rows; ++r) mp += stage.decision(pos.ptr<float>(r));
+  for (int r = 0; r < neg.rows; ++r) mn += stage.decision(neg.ptr<float>(r));
+  if (mp / std::max(1, pos.rows) < mn / std::max(1, neg.rows)) negate();
+}
+
+// A linear C-SVC as w . x + b.
+Linear train_linear(const cv::Mat& pos, const cv::Mat& neg, double c) {
+  const auto svm = train_svm(pos, neg, cv::ml::SVM::LINEAR, c);
   // A linear SVM's support vectors come compressed into one (OpenCV 4.x): decision
   // = alpha * (sv . x) - rho.
   const cv::Mat sv = svm->getSupportVectors();
@@ -72,17 +88,13 @@ Linear train_linear(const cv::Mat& pos, const cv::Mat& neg, double c) {
   const double a = alpha.at<double>(0);
   Linear l;
   l.w.resize(kSlbpDims);
-  for (int k = 0; k < kSlbpDims; ++k) l.w[static_cast<size_t>(k)] = static_cast<float>(a * sv.at<float>(0, k));
+  for (int k = 0; k < kSlbpDims; ++k)
+    l.w[static_cast<size_t>(k)] = static_cast<float>(a * sv.at<float>(0, k));
   l.b = static_cast<float>(-rho);
-  // OpenCV orders the classes by label, so which side is positive depends on its internals:
-  // take the orientation under which the positives score higher.
-  double mp = 0, mn = 0;
-  for (int r = 0; r < pos.rows; ++r) mp += l.decision(pos.ptr<float>(r));
-  for (int r = 0; r < neg.rows; ++r) mn += l.decision(neg.ptr<float>(r));
-  if (mp / std::max(1, pos.rows) < mn / std::max(1, neg.rows)) {
+  orient(l, pos, neg, [&] {
     for (float& v : l.w) v = -v;
     l.b = -l.b;
-  }
+  });
   return l;
 }
 
@@ -95,40 +107,9 @@ PatchScore score_rows(const HeadSegment& s, const cv::Mat& pos, const cv::Mat& n
   return score;
 }
 
-// The threshold with the best F1 over decision values of positives and negatives, where
-// `missed` more positives are already lost (stopped by an earlier stage).
-float best_f1_threshold(std::vector<std::pair<float, bool>> d, int positives, int missed) {
-  std::sort(d.begin(), d.end(), [](auto& a, auto& b) { return a.first > b.first; });
-  int tp = 0, fp = 0;
-  double best_f1 = -1;
-  float best = 0;
-  for (size_t i = 0; i < d.size(); ++i) {
-    (d[i].second ? tp : fp) += 1;
-    if (i + 1 < d.size() && d[i + 1].first == d[i].first) continue;
-    const double f1 = 2.0 * tp / (2.0 * tp + fp + (positives - tp) + missed);
-    if (f1 > best_f1) {
-      best_f1 = f1;
-      // Halfway to the next lower value, so that small numeric differences between the
-      // trainer and the detector's fast path do not flip a sample.
-      best = i + 1 < d.size() ? 0.5f * (d[i].first + d[i + 1].first) : d[i].first - 1e-3f;
-    }
-  }
-  return best;
-}
-
 // A histogram-intersection-kernel C-SVC as per-dimension tables (HikStage).
 HikStage train_hik(const cv::Mat& pos, const cv::Mat& neg, double c, int* support_vectors) {
-  cv::Mat samples;
-  cv::vconcat(pos, neg, samples);
-  cv::Mat labels(samples.rows, 1, CV_32S, cv::Scalar(-1));
-  labels.rowRange(0, pos.rows).setTo(1);
-  auto svm = cv::ml::SVM::create();
-  svm->setType(cv::ml::SVM::C_SVC);
-  svm->setKernel(cv::ml::SVM::INTER);
-  svm->setC(c);
-  svm->setTermCriteria(cv::TermCriteria(cv::TermCriteria::MAX_ITER + cv::TermCriteria::EPS,
-                                        100000, 1e-4));
-  svm->train(cv::ml::TrainData::create(samples, cv::ml::ROW_SAMPLE, labels));
+  const auto svm = train_svm(pos, neg, cv::ml::SVM::INTER, c);
   const cv::Mat sv = svm->getSupportVectors();
   cv::Mat alpha, idx;
   const double rho = svm->getDecisionFunction(0, alpha, idx);
@@ -149,14 +130,10 @@ HikStage train_hik(const cv::Mat& pos, const cv::Mat& neg, double c, int* suppor
       h.table[static_cast<size_t>(k) * kHikKnots + static_cast<size_t>(j)] =
           static_cast<float>(acc[static_cast<size_t>(j)]);
   }
-  // As for the linear stage: the orientation under which positives score higher.
-  double mp = 0, mn = 0;
-  for (int r = 0; r < pos.rows; ++r) mp += h.decision(pos.ptr<float>(r));
-  for (int r = 0; r < neg.rows; ++r) mn += h.decision(neg.ptr<float>(r));
-  if (mp / std::max(1, pos.rows) < mn / std::max(1, neg.rows)) {
+  orient(h, pos, neg, [&] {
     for (float& v : h.table) v = -v;
     h.bias = -h.bias;
-  }
+  });
   return h;
 }
 
@@ -180,15 +157,14 @@ cv::Mat rows_passing(const HeadSegment& s, const cv::Mat& m, float gate, int lim
     pass = std::move(spread);
   }
   cv::Mat out(static_cast<int>(pass.size()), kSlbpDims, CV_32F);
-  for (size_t i = 0; i < pass.size(); ++i) m.row(pass[i].second).copyTo(out.row(static_cast<int>(i)));
+  for (size_t i = 0; i < pass.size(); ++i)
+    m.row(pass[i].second).copyTo(out.row(static_cast<int>(i)));
   return out;
 }
 
-// The threshold with the best F1 on (pos, neg); ties: the higher (fewer false positives).
-float best_threshold(const HeadSegment& s, const cv::Mat& pos, const cv::Mat& neg) {
-  std::vector<std::pair<float, bool>> d;
-  for (int r = 0; r < pos.rows; ++r) d.emplace_back(HeadModel::decision(s, pos.ptr<float>(r)), true);
-  for (int r = 0; r < neg.rows; ++r) d.emplace_back(HeadModel::decision(s, neg.ptr<float>(r)), false);
+// The threshold with the best F1 over decision values of positives and negatives, where
+// `missed` more positives are already lost (stopped by an earlier stage).
+float best_f1_threshold(std::vector<std::pair<float, bool>> d, int positives, int missed) {
   std::sort(d.begin(), d.end(), [](auto& a, auto& b) { return a.first > b.first; });
   int tp = 0, fp = 0;
   double best_f1 = -1;
@@ -196,15 +172,25 @@ float best_threshold(const HeadSegment& s, const cv::Mat& pos, const cv::Mat& ne
   for (size_t i = 0; i < d.size(); ++i) {
     (d[i].second ? tp : fp) += 1;
     if (i + 1 < d.size() && d[i + 1].first == d[i].first) continue;
-    const double f1 = 2.0 * tp / (2.0 * tp + fp + (pos.rows - tp));
+    const double f1 = 2.0 * tp / (2.0 * tp + fp + (positives - tp) + missed);
     if (f1 > best_f1) {
       best_f1 = f1;
-      // Halfway to the next lower decision value, so that small numeric differences
-      // between the trainer and the detector's fast path do not flip a sample.
+      // Halfway to the next lower value, so that small numeric differences between the
+      // trainer and the detector's fast path do not flip a sample.
       best = i + 1 < d.size() ? 0.5f * (d[i].first + d[i + 1].first) : d[i].first - 1e-3f;
     }
   }
   return best;
+}
+
+// The threshold with the best F1 on (pos, neg); ties: the higher (fewer false positives).
+float best_threshold(const HeadSegment& s, const cv::Mat& pos, const cv::Mat& neg) {
+  std::vector<std::pair<float, bool>> d;
+  for (int r = 0; r < pos.rows; ++r)
+    d.emplace_back(HeadModel::decision(s, pos.ptr<float>(r)), true);
+  for (int r = 0; r < neg.rows; ++r)
+    d.emplace_back(HeadModel::decision(s, neg.ptr<float>(r)), false);
+  return best_f1_threshold(std::move(d), pos.rows, 0);
 }
 
 Status validate(const HeadTrainConfig& c) {
@@ -290,7 +276,8 @@ PatchSet footage_patches(const HeadTrainConfig& config, uint64_t seed, float min
         if (p == nullptr || p->visibility < 0.95f) continue;
         const double tilt = view_tilt_deg(calib, p->floor, win);
         if (tilt < min_tilt_deg || tilt >= max_tilt_deg) continue;
-        const cv::Point2f at(kCentre + rng.uniform(-1.5f, 1.5f), kCentre + rng.uniform(-1.5f, 1.5f));
+        const cv::Point2f at(kCentre + rng.uniform(-1.5f, 1.5f),
+                             kCentre + rng.uniform(-1.5f, 1.5f));
         const cv::Matx23d a = canonical_transform(calib, p->floor, heads[i], at, win);
         cv::warpAffine(gray, patch, a, {kPatchSide, kPatchSide}, cv::INTER_LINEAR,
                        cv::BORDER_REPLICATE);
@@ -304,7 +291,8 @@ PatchSet footage_patches(const HeadTrainConfig& config, uint64_t seed, float min
       cv::findNonZero(near_people, points);
       if (points.empty()) continue;
       for (int k = 0; k < config.footage_negatives_per_frame; ++k) {
-        const cv::Point q = points[static_cast<size_t>(rng.uniform(0, static_cast<int>(points.size())))];
+        const cv::Point q =
+            points[static_cast<size_t>(rng.uniform(0, static_cast<int>(points.size())))];
         const cv::Point2f qf(static_cast<float>(q.x), static_cast<float>(q.y));
         const cv::Point2f floor = calib.image_to_floor(qf, 0.75f * win.head_height_m);
         const double tilt = view_tilt_deg(calib, floor, win);
@@ -353,7 +341,8 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
     SegmentTrainReport sr;
     sr.min_tilt_deg = config.segment_edges_deg[s];
     sr.max_tilt_deg = config.segment_edges_deg[s + 1];
-    const PatchSet train = make_set(config, s, kTrain, 0, config.positives, config.initial_negatives);
+    const PatchSet train =
+        make_set(config, s, kTrain, 0, config.positives, config.initial_negatives);
     const cv::Mat pos = descriptors(train.positives, true);
     cv::Mat neg = descriptors(train.negatives, false);
     sr.positives = pos.rows;
@@ -385,7 +374,8 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
       sr.negatives_per_round.push_back(static_cast<int>(hard.size()));
       if (hard.empty()) break;
       cv::Mat rows(static_cast<int>(hard.size()), kSlbpDims, CV_32F);
-      for (size_t i = 0; i < hard.size(); ++i) cand.row(hard[i].second).copyTo(rows.row(static_cast<int>(i)));
+      for (size_t i = 0; i < hard.size(); ++i)
+        cand.row(hard[i].second).copyTo(rows.row(static_cast<int>(i)));
       cv::Mat merged;
       cv::vconcat(neg, rows, merged);
       neg = merged;
@@ -410,16 +400,21 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
     }
     const PatchSet val = make_set(config, s, kValidation, 0, config.validation_positives,
                                   config.validation_negatives);
-    const cv::Mat vpos = descriptors(val.positives, false), vneg = descriptors(val.negatives, false);
+    const cv::Mat vpos = descriptors(val.positives, false),
+                  vneg = descriptors(val.negatives, false);
     seg.threshold = best_threshold(seg, vpos, vneg);
     sr.validation_linear = score_rows(seg, vpos, vneg);
     if (config.hik) {
       // The gate: the linear threshold that keeps gate_recall of the validation positives.
       std::vector<float> pd;
-      for (int r = 0; r < vpos.rows; ++r) pd.push_back(HeadModel::decision(seg, vpos.ptr<float>(r)));
+      for (int r = 0; r < vpos.rows; ++r)
+        pd.push_back(HeadModel::decision(seg, vpos.ptr<float>(r)));
       std::sort(pd.begin(), pd.end());
-      const size_t cut = static_cast<size_t>((1.0 - config.gate_recall) * static_cast<double>(pd.size()));
-      const float gate = pd.empty() ? seg.threshold : std::min(seg.threshold, pd[std::min(cut, pd.size() - 1)] - 1e-3f);
+      const size_t cut =
+          static_cast<size_t>((1.0 - config.gate_recall) * static_cast<double>(pd.size()));
+      const float gate = pd.empty()
+                             ? seg.threshold
+                             : std::min(seg.threshold, pd[std::min(cut, pd.size() - 1)] - 1e-3f);
       const PatchSet fresh = make_set(config, s, kPool, 99, 1, config.pool_negatives);
       cv::Mat all_neg;
       cv::vconcat(neg, descriptors(fresh.negatives, false), all_neg);
@@ -433,8 +428,10 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
         std::vector<std::pair<float, bool>> d;
         int missed = 0;
         for (int r = 0; r < vpos.rows; ++r) {
-          if (HeadModel::decision(cascade, vpos.ptr<float>(r)) < gate) ++missed;
-          else d.emplace_back(cascade.hik->decision(vpos.ptr<float>(r)), true);
+          if (HeadModel::decision(cascade, vpos.ptr<float>(r)) < gate)
+            ++missed;
+          else
+            d.emplace_back(cascade.hik->decision(vpos.ptr<float>(r)), true);
         }
         for (int r = 0; r < vneg.rows; ++r)
           if (HeadModel::decision(cascade, vneg.ptr<float>(r)) >= gate)
@@ -459,9 +456,10 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
     sr.threshold = seg.threshold;
     sr.validation = score_rows(seg, vpos, vneg);
 
-    const PatchSet held = make_set(config, s, kHeldOut, 0, config.held_out_positives,
-                                   config.held_out_negatives);
-    const cv::Mat hpos = descriptors(held.positives, false), hneg = descriptors(held.negatives, false);
+    const PatchSet held =
+        make_set(config, s, kHeldOut, 0, config.held_out_positives, config.held_out_negatives);
+    const cv::Mat hpos = descriptors(held.positives, false),
+                  hneg = descriptors(held.negatives, false);
     sr.held_out = score_rows(seg, hpos, hneg);
     for (size_t r = 0; r < held.negatives.size(); ++r) {
       const std::string kind = negative_kind_name(held.negative_kinds[r]);
@@ -472,20 +470,20 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
         it = std::prev(sr.held_out_by_kind.end());
       }
       (HeadModel::margin(seg, hneg.ptr<float>(static_cast<int>(r))) >= 0 ? it->second.fp
-                                                                          : it->second.tn) += 1;
+                                                                         : it->second.tn) += 1;
     }
     rep.held_out.tp += sr.held_out.tp;
     rep.held_out.fp += sr.held_out.fp;
     rep.held_out.fn += sr.held_out.fn;
     rep.held_out.tn += sr.held_out.tn;
     sr.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-    spdlog::info("segment [{}, {}) deg: {} positives, negatives per round {}, threshold {:.3f}, "
-                 "validation F1 linear {:.4f} / model {:.4f} (HIK stage: {}, {} support vectors), "
-                 "held-out precision {:.4f} recall {:.4f} ({:.1f} s)",
-                 sr.min_tilt_deg, sr.max_tilt_deg, sr.positives,
-                 fmt::join(sr.negatives_per_round, "/"), sr.threshold, sr.validation_linear.f1(),
-                 sr.validation.f1(), sr.hik ? "kept" : "not kept", sr.hik_support_vectors,
-                 sr.held_out.precision(), sr.held_out.recall(), sr.seconds);
+    spdlog::info(
+        "segment [{}, {}) deg: {} positives, negatives per round {}, threshold {:.3f}, "
+        "validation F1 linear {:.4f} / model {:.4f} (HIK stage: {}, {} support vectors), "
+        "held-out precision {:.4f} recall {:.4f} ({:.1f} s)",
+        sr.min_tilt_deg, sr.max_tilt_deg, sr.positives, fmt::join(sr.negatives_per_round, "/"),
+        sr.threshold, sr.validation_linear.f1(), sr.validation.f1(), sr.hik ? "kept" : "not kept",
+        sr.hik_support_vectors, sr.held_out.precision(), sr.held_out.recall(), sr.seconds);
     model.segments.push_back(std::move(seg));
     rep.segments.push_back(std::move(sr));
   }

@@ -118,8 +118,8 @@ void SlbpCells::build(const cv::Mat& codes, int stride) {
 }
 
 const uint8_t* SlbpCells::cell(int x, int y) const {
-  const size_t at =
-      static_cast<size_t>(y / stride_) * static_cast<size_t>(lattice_w_) + static_cast<size_t>(x / stride_);
+  const size_t at = static_cast<size_t>(y / stride_) * static_cast<size_t>(lattice_w_) +
+                    static_cast<size_t>(x / stride_);
   uint8_t* h = &bins_[at * kSlbpBins];
   if (done_[at]) return h;
   done_[at] = 1;

@@ -229,9 +229,9 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
     }
   }
   if (config.detector != "slbp" && config.detector != "blobs") {
-    return Error{ErrorCode::BadInput,
-                 fmt::format("{}: /detector: \"{}\" is not \"slbp\" or \"blobs\"", origin,
-                             config.detector)};
+    return Error{
+        ErrorCode::BadInput,
+        fmt::format("{}: /detector: \"{}\" is not \"slbp\" or \"blobs\"", origin, config.detector)};
   }
   if (Status ok = validate_head_params(config.heads); !ok) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /heads: {}", origin, ok.error().message)};

@@ -87,13 +87,13 @@ std::filesystem::path default_head_model_path();
 
 // Policy of the detector (VisionConfig section "heads"; the model holds what training decided).
 struct HeadDetectorParams {
-  int stride_px = 2;              // canonical pixels between windows: 1, 2, 4 or 8
-  float threshold_offset = 0;     // added to every segment's threshold: > 0 fewer, surer heads
-  float nms_m = 0.3f;             // heads closer on the floor than this are one head, (0, 2]
+  int stride_px = 2;           // canonical pixels between windows: 1, 2, 4 or 8
+  float threshold_offset = 0;  // added to every segment's threshold: > 0 fewer, surer heads
+  float nms_m = 0.3f;          // heads closer on the floor than this are one head, (0, 2]
   // A window is only scored when at least this fraction of its central 16 x 16 is foreground:
   // a head is foreground, and most windows of a region's bounding box are not centred on it.
   float min_foreground = 0.35f;  // [0, 1]
-  int min_region_px = 40;         // foreground regions smaller than this are not searched
+  int min_region_px = 40;        // foreground regions smaller than this are not searched
   // The region's bounding box is grown by this fraction of the window's image size so that
   // windows can centre on heads at the region's edge.
   float roi_margin = 0.5f;  // [0, 2]
@@ -136,11 +136,8 @@ public:
   std::vector<Detection> detect(const cv::Mat& gray, const cv::Mat& clean_mask,
                                 const Calibration& calib);
 
-  // The decision value of the window at top_left of an integral's image: the same as
+  // The decision value of the window at top_left (on the cells' lattice): the same as
   // HeadModel::decision on its slbp_descriptor (to float rounding), without building it.
-  static float window_decision(const SlbpIntegral& integral, cv::Point top_left,
-                               const HeadSegment& segment);
-  // The same from cell histograms (top_left on the cells' lattice): what detect() uses.
   static float window_decision(const SlbpCells& cells, cv::Point top_left,
                                const HeadSegment& segment);
   // The window's 1160-D descriptor from cell histograms (for the second stage).
@@ -162,6 +159,8 @@ private:
   void search_region(const cv::Mat& gray, const cv::Mat& clean_mask, const Calibration& calib,
                      const cv::Rect& bbox, cv::Point2f centroid, int max_heads);
   void snap_region(const cv::Rect& bbox);
+  // A blob detection standing in for a head the classifier missed.
+  static Candidate stand_in(const Detection& blob);
   // Greedy non-maximum suppression of `in` on the floor, best first, at most `limit` kept.
   void suppress(std::vector<Candidate>& in, size_t limit, std::vector<Candidate>& out) const;
 

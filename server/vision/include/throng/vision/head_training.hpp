@@ -29,17 +29,17 @@ struct HeadTrainConfig {
   int initial_negatives = 3000;  // N1, per segment
   int pool_negatives = 3000;     // each mining round's fresh pool, per segment
   int max_hard_per_round = 3000;
-  int rounds = 2;                // mining rounds after L1
+  int rounds = 2;  // mining rounds after L1
   int validation_positives = 400, validation_negatives = 1200;
   int held_out_positives = 600, held_out_negatives = 1800;
-  double c = 0.05;               // SVM soft-margin C
+  double c = 0.05;  // SVM soft-margin C
   // Windows from synthetic-camera footage (synthetic.hpp; clips of their own seeds, varied
   // camera height, lens, crowd, lights): positives at the true heads, negatives everywhere on
   // and around people but away from heads, as the detector meets them in a region. The
   // patch generator's people stand alone or in small groups; footage adds what a region of
   // several people walking together looks like, window by window. 0 clips: patches only.
-  int footage_clips = 10;         // per set (training, each mining round); validation, held-out
-  int footage_frames = 24;        // frames used per clip (one every footage_step)
+  int footage_clips = 10;   // per set (training, each mining round); validation, held-out
+  int footage_frames = 24;  // frames used per clip (one every footage_step)
   int footage_step = 12;
   int footage_negatives_per_frame = 60;
   // The cascade's second stage (head_detector.hpp, HikStage): trained on the positives and
@@ -70,7 +70,7 @@ struct PatchScore {
 
 struct SegmentTrainReport {
   float min_tilt_deg = 0, max_tilt_deg = 0;
-  int positives = 0;                  // mirrored included
+  int positives = 0;                     // mirrored included
   std::vector<int> negatives_per_round;  // |N1|, |N2|, ...
   float threshold = 0;
   bool hik = false;  // the second stage paid off and is in the model

@@ -21,11 +21,11 @@
 namespace throng::vision {
 
 struct HeadWindowParams {
-  float window_m = 0.64f;        // the window's side, metres at scale_height_m
-  float scale_height_m = 1.5f;   // where the window's scale is taken (shoulders)
-  float head_height_m = 1.62f;   // the head's centre above the floor: detection -> floor point
-  float body_height_m = 1.7f;    // for the vertical axis (rotation)
-  float min_axis_px = 2.0f;      // shorter image axis than this: no rotation
+  float window_m = 0.64f;       // the window's side, metres at scale_height_m
+  float scale_height_m = 1.5f;  // where the window's scale is taken (shoulders)
+  float head_height_m = 1.62f;  // the head's centre above the floor: detection -> floor point
+  float body_height_m = 1.7f;   // for the vertical axis (rotation)
+  float min_axis_px = 2.0f;     // shorter image axis than this: no rotation
 };
 
 // Image -> canonical affine transform at floor point `floor`, such that image point `image_at`

@@ -35,7 +35,7 @@ struct VisionConfig {
   std::string detector = "slbp";
   HeadDetectorParams heads;
   std::filesystem::path head_model;  // empty: the shipped model (default_head_model_path)
-  int threads = 1;  // background model row bands
+  int threads = 1;                   // background model row bands
   // Boxes of confirmed tracks are kept out of the auxiliary codebook, so that a person who
   // stands still is not learnt as background (the seed's aim: "without absorbing people").
   bool protect_tracks = true;
