@@ -52,6 +52,8 @@ int main(int argc, char** argv) {
   app.add_option("--held-out-negatives", config.held_out_negatives);
   app.add_option("--c", config.c, "SVM soft-margin C");
   app.add_option("--window-m", config.window.window_m, "Window side at shoulder height, metres");
+  app.add_option("--smooth", config.window.smooth_sigma_px,
+                 "Gaussian sigma (canonical px) on the canonical image before LBP (0: none)");
   app.add_option("--footage-clips", config.footage_clips,
                  "Synthetic-camera clips mined per set (0: generated patches only)");
   app.add_option("--footage-frames", config.footage_frames, "Frames used per clip");
@@ -127,6 +129,11 @@ int main(int argc, char** argv) {
   if (!report_file.empty()) {
     std::ofstream r(report_file);
     r << j.dump(2) << "\n";
+    r.close();
+    if (!r) {
+      std::fprintf(stderr, "throng-train-detector: cannot write %s\n", report_file.c_str());
+      return 3;
+    }
   }
   std::cout << fmt::format("{}: held-out precision {:.4f}, recall {:.4f} ({} segments)\n", out,
                            report.held_out.precision(), report.held_out.recall(),

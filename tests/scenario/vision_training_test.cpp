@@ -13,12 +13,13 @@ namespace tv = throng::vision;
 
 namespace {
 
-// Floors a few points under what was measured (docs/vision.md): the small model 0.774 / 0.81
-// (precision / recall on its held-out patches and footage windows); the shipped model 0.770 /
-// 0.725 on generated patches of seeds the trainer never uses. Far from the 0.97 (not
-// met, see docs/vision.md); a broken pipeline scores near chance (0.25 / 0.5).
-constexpr double kSmallMinPrecision = 0.72, kSmallMinRecall = 0.74;
-constexpr double kShippedMinPrecision = 0.72, kShippedMinRecall = 0.67;
+// Floors a few points under what was measured (docs/vision.md), precision / recall per
+// segment: the small model 0.813 / 0.861 and 0.787 / 0.816 on its held-out patches and footage
+// windows; the shipped model 0.834 / 0.887 and 0.775 / 0.827 on generated patches of seeds the
+// trainer never uses. Far from the 0.97 (not met, see docs/vision.md); a broken
+// pipeline scores near chance (0.25 / 0.5).
+constexpr double kSmallMinPrecision = 0.75, kSmallMinRecall = 0.78;
+constexpr double kShippedMinPrecision = 0.75, kShippedMinRecall = 0.80;
 
 tv::HeadTrainConfig small_config() {
   tv::HeadTrainConfig c;
@@ -110,7 +111,7 @@ TEST(HeadTraining, TheShippedModelScoresPatchesItNeverSaw) {
     lo = model->segments[s].max_tilt_deg;
     const tv::PatchSet set = tv::generate_patches(p);
     const tv::PatchScore score =
-        tv::score_patches(model->segments[s], set.positives, set.negatives);
+        tv::score_patches(model->segments[s], model->window, set.positives, set.negatives);
     std::printf("segment %zu: precision %.3f recall %.3f\n", s, score.precision(), score.recall());
     all.tp += score.tp, all.fp += score.fp, all.fn += score.fn, all.tn += score.tn;
   }

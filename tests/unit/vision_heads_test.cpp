@@ -241,6 +241,7 @@ TEST(HeadDetector, SnapsBlobDetectionsToHeadsAndDropsHeadlessRegions) {
   tv::HeadModel likes = random_model(6, 1);
   for (float& w : likes.segments[0].weights) w = 0;
   likes.segments[0].bias = 5;
+  likes.segments[0].threshold = 0;
   tv::HeadDetectorParams params;
   tv::HeadDetector d(likes, params);
   const auto dets = d.detect(gray, mask, calib);
@@ -259,10 +260,31 @@ TEST(HeadDetector, SnapsBlobDetectionsToHeadsAndDropsHeadlessRegions) {
   // Just under the threshold: kept as the blobs' own detections.
   tv::HeadModel almost = likes;
   almost.segments[0].bias = -0.5f;
+  almost.segments[0].threshold = 0;
   tv::HeadDetector weak(almost, params);
   const auto kept = weak.detect(gray, mask, calib);
   ASSERT_EQ(kept.size(), 2u);
   EXPECT_LT(kept[0].score, 0.5f);
+}
+
+TEST(HeadDetector, ABlobInsideAnotherRegionsBoxIsOnePerson) {
+  // An L-shaped region whose bounding box holds a second, separate region: the second
+  // region's blob belongs to it alone, so nobody is counted twice.
+  const tv::Calibration calib = overhead(4.5);
+  cv::Mat gray(480, 640, CV_8UC1);
+  cv::randu(gray, 0, 255);
+  cv::Mat mask(480, 640, CV_8UC1, cv::Scalar(0));
+  mask(cv::Rect(100, 100, 40, 200)).setTo(255);
+  mask(cv::Rect(100, 260, 220, 40)).setTo(255);
+  cv::ellipse(mask, {240, 170}, {30, 22}, 0, 0, 360, cv::Scalar(255), cv::FILLED);
+  const auto blobs = tv::find_blobs_in_clean_mask(mask, calib, {});
+  tv::HeadModel likes = random_model(8, 1);
+  for (float& w : likes.segments[0].weights) w = 0;
+  likes.segments[0].bias = 5;
+  likes.segments[0].threshold = 0;
+  tv::HeadDetector d(likes, {});
+  const auto dets = d.detect(gray, mask, calib);
+  EXPECT_EQ(dets.size(), blobs.size());
 }
 
 TEST(VisionConfigHeads, ReadsTheDetectorAndResolvesTheModelNextToTheConfig) {

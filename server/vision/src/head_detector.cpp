@@ -98,6 +98,7 @@ Result<HeadModel> HeadModel::parse(const std::string& text, const std::string& o
     if (!j.is_object() || j.value("format", "") != kFormat)
       return bad(origin,
                  fmt::format("not a head detector model (\"format\" is not \"{}\")", kFormat));
+    if (!j.at("version").is_number_integer()) return bad(origin, "\"version\" is not an integer");
     const int version = j.at("version").get<int>();
     if (version != kVersion)
       return bad(origin, fmt::format("version {}, this build reads version {}", version, kVersion));
@@ -113,11 +114,13 @@ Result<HeadModel> HeadModel::parse(const std::string& text, const std::string& o
     m.window.head_height_m = w.at("head_height_m").get<float>();
     m.window.body_height_m = w.at("body_height_m").get<float>();
     m.window.min_axis_px = w.at("min_axis_px").get<float>();
+    m.window.smooth_sigma_px = w.at("smooth_sigma_px").get<float>();
     if (!(m.window.window_m > 0.05f && m.window.window_m < 5) ||
         !(m.window.scale_height_m >= 0 && m.window.scale_height_m < 3) ||
         !(m.window.head_height_m >= 0 && m.window.head_height_m < 3) ||
         !(m.window.body_height_m > 0 && m.window.body_height_m < 3) ||
-        !(m.window.min_axis_px >= 0)) {
+        !(m.window.min_axis_px >= 0) ||
+        !(m.window.smooth_sigma_px >= 0 && m.window.smooth_sigma_px <= kMaxSmoothSigmaPx)) {
       return bad(origin, "window parameters out of range: " + w.dump());
     }
     m.provenance = j.value("provenance", "");
@@ -146,7 +149,7 @@ Result<HeadModel> HeadModel::parse(const std::string& text, const std::string& o
         HikStage hik;
         hik.bias = h.at("bias").get<float>();
         hik.threshold = h.at("threshold").get<float>();
-        if (h.at("knots").get<int>() != kHikKnots)
+        if (!h.at("knots").is_number_integer() || h.at("knots").get<int>() != kHikKnots)
           return bad(origin, fmt::format("segment {}: HIK tables of {} knots, this build reads {}",
                                          i, h.at("knots").get<int>(), kHikKnots));
         hik.table = h.at("table").get<std::vector<float>>();
@@ -206,7 +209,8 @@ std::string HeadModel::to_json() const {
                  {"scale_height_m", rounded(window.scale_height_m)},
                  {"head_height_m", rounded(window.head_height_m)},
                  {"body_height_m", rounded(window.body_height_m)},
-                 {"min_axis_px", rounded(window.min_axis_px)}}},
+                 {"min_axis_px", rounded(window.min_axis_px)},
+                 {"smooth_sigma_px", rounded(window.smooth_sigma_px)}}},
                {"provenance", provenance},
                {"segments", std::move(segs)}};
   return j.dump();
@@ -225,7 +229,8 @@ std::filesystem::path default_head_model_path() {
   namespace fs = std::filesystem;
   const fs::path relative = fs::path("content") / "models" / "head-slbp.json";
   std::error_code ec;
-  if (fs::exists(relative, ec)) return relative;
+  // Absolute, so that a config written with it (--print-config) reads back from anywhere.
+  if (fs::exists(relative, ec)) return fs::absolute(relative, ec);
   return fs::path(THRONG_SOURCE_DIR) / relative;
 }
 
@@ -331,7 +336,7 @@ HeadDetector::HeadDetector(HeadModel model, HeadDetectorParams params, BlobParam
 void HeadDetector::suppress(std::vector<Candidate>& in, size_t limit,
                             std::vector<Candidate>& out) const {
   // Best first; ties in image order, for determinism.
-  std::sort(in.begin(), in.end(), [](const Candidate& a, const Candidate& b) {
+  std::stable_sort(in.begin(), in.end(), [](const Candidate& a, const Candidate& b) {
     if (a.margin != b.margin) return a.margin > b.margin;
     if (a.image.y != b.image.y) return a.image.y < b.image.y;
     return a.image.x < b.image.x;
@@ -358,21 +363,14 @@ HeadDetector::Candidate HeadDetector::stand_in(const Detection& blob) {
   return c;
 }
 
-void HeadDetector::snap_region(const cv::Rect& bbox) {
+void HeadDetector::snap_region(const std::vector<size_t>& blobs) {
   kept_.clear();
   suppress(region_candidates_, region_candidates_.size(), kept_);
   const bool evidence =
       !kept_.empty() || !params_.reject_headless || best_margin_ >= params_.headless_min_margin;
   if (!evidence) return;
-  // The region's blob detections, each moved to the best head within snap_m of it (greedy,
-  // nearest pairs first); a blob with no head near keeps its own position.
-  std::vector<size_t> blobs;
-  for (size_t b = 0; b < blob_detections_.size(); ++b) {
-    const Detection& d = blob_detections_[b];
-    const cv::Point mid(static_cast<int>(d.box.x + d.box.width / 2),
-                        static_cast<int>(d.box.y + d.box.height / 2));
-    if (bbox.contains(mid)) blobs.push_back(b);
-  }
+  // The region's blob detections, each moved to the nearest unclaimed head within snap_m of it
+  // (greedy, nearest pairs first); a blob with no head near keeps its own position.
   struct Pair {
     float d2;
     size_t blob, head;
@@ -422,7 +420,26 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
       cv::connectedComponentsWithStats(clean_mask, labels_, stats_, centroids_, 8, CV_32S);
   const bool snap = params_.snap_m > 0;
   const bool fill = !snap && params_.cap_by_area && params_.fill_from_blobs;
-  if (fill || snap) blob_detections_ = find_blobs_in_clean_mask(clean_mask, calib, blobs_);
+  blobs_of_region_.assign(static_cast<size_t>(std::max(n, 1)), {});
+  if (fill || snap) {
+    blob_detections_ = find_blobs_in_clean_mask(clean_mask, calib, blobs_);
+    // Each blob detection belongs to exactly one region: the one under its box's centre (a
+    // split part's box centre lies on its own pixels), else the first whose box holds it.
+    for (size_t b = 0; b < blob_detections_.size(); ++b) {
+      const cv::Rect2f& box = blob_detections_[b].box;
+      const cv::Point mid(
+          std::clamp(static_cast<int>(box.x + box.width / 2), 0, labels_.cols - 1),
+          std::clamp(static_cast<int>(box.y + box.height / 2), 0, labels_.rows - 1));
+      int label = labels_.at<int>(mid);
+      for (int i = 1; label == 0 && i < n; ++i) {
+        const cv::Rect r(stats_.at<int>(i, cv::CC_STAT_LEFT), stats_.at<int>(i, cv::CC_STAT_TOP),
+                         stats_.at<int>(i, cv::CC_STAT_WIDTH),
+                         stats_.at<int>(i, cv::CC_STAT_HEIGHT));
+        if (r.contains(mid)) label = i;
+      }
+      if (label > 0) blobs_of_region_[static_cast<size_t>(label)].push_back(b);
+    }
+  }
   for (int i = 1; i < n; ++i) {
     if (stats_.at<int>(i, cv::CC_STAT_AREA) < params_.min_region_px) continue;
     const cv::Rect bbox(stats_.at<int>(i, cv::CC_STAT_LEFT), stats_.at<int>(i, cv::CC_STAT_TOP),
@@ -443,9 +460,9 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
       max_heads = people + params_.extra_per_region;
     }
     region_candidates_.clear();
-    search_region(gray, clean_mask, calib, bbox, centroid, max_heads);
+    search_region(gray, calib, bbox, i, centroid, max_heads);
     if (snap) {
-      snap_region(bbox);
+      snap_region(blobs_of_region_[static_cast<size_t>(i)]);
       continue;
     }
     const size_t first = candidates_.size();
@@ -459,10 +476,9 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
     // for the ones the classifier missed, after the heads.
     int missing = people - heads;
     const float r2 = params_.fill_min_m * params_.fill_min_m;
-    for (const Detection& b : blob_detections_) {
+    for (size_t index : blobs_of_region_[static_cast<size_t>(i)]) {
       if (missing == 0) break;
-      const cv::Point2f mid(b.box.x + b.box.width / 2, b.box.y + b.box.height / 2);
-      if (!bbox.contains(cv::Point(static_cast<int>(mid.x), static_cast<int>(mid.y)))) continue;
+      const Detection& b = blob_detections_[index];
       const bool near_head = std::any_of(candidates_.begin() + static_cast<std::ptrdiff_t>(first),
                                          candidates_.end(), [&](const Candidate& c) {
                                            const cv::Point2f d = c.floor - b.floor;
@@ -489,9 +505,9 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
   return out;
 }
 
-void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
-                                 const Calibration& calib, const cv::Rect& bbox,
-                                 cv::Point2f centroid, int max_heads) {
+void HeadDetector::search_region(const cv::Mat& gray, const Calibration& calib,
+                                 const cv::Rect& bbox, int label, cv::Point2f centroid,
+                                 int max_heads) {
   best_margin_ = -std::numeric_limits<float>::infinity();
   if (max_heads <= 0) return;
   const HeadWindowParams& win = model_.window;
@@ -527,7 +543,18 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
   a(0, 2) += half_w - mid_x;
   a(1, 2) += half_h - mid_y;
   cv::warpAffine(gray, canon_, a, size, cv::INTER_LINEAR, cv::BORDER_REPLICATE);
-  cv::warpAffine(clean_mask, canon_fg_, a, size, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
+  prepare_canonical(canon_, win);
+  // This region's pixels only: a neighbour's head is the neighbour's to find.
+  const cv::Rect src =
+      cv::Rect(
+          cv::Point(static_cast<int>(std::floor(x0)), static_cast<int>(std::floor(y0))),
+          cv::Point(static_cast<int>(std::ceil(x1)) + 1, static_cast<int>(std::ceil(y1)) + 1)) &
+      cv::Rect(0, 0, labels_.cols, labels_.rows);
+  cv::compare(labels_(src), label, region_mask_, cv::CMP_EQ);
+  cv::Matx23d a_src = a;  // the same transform, for coordinates relative to src
+  a_src(0, 2) += a(0, 0) * src.x + a(0, 1) * src.y;
+  a_src(1, 2) += a(1, 0) * src.x + a(1, 1) * src.y;
+  cv::warpAffine(region_mask_, canon_fg_, a_src, size, cv::INTER_NEAREST, cv::BORDER_CONSTANT, 0);
   lbp_codes(canon_, codes_);
   cells_.build(codes_, params_.stride_px);
   cv::integral(canon_fg_, fg_integral_, CV_32S);
@@ -568,16 +595,20 @@ void HeadDetector::search_region(const cv::Mat& gray, const cv::Mat& clean_mask,
     if (fg < min_fg || fg == 0) return kNone;
     ++windows_;
     float margin = window_decision(cells_, {x, y}, seg) - threshold;
-    best_margin_ = std::max(best_margin_, margin);
-    if (margin < 0) return margin;
+    if (margin < 0) {
+      best_margin_ = std::max(best_margin_, margin);
+      return margin;
+    }
     if (seg.hik) {
       descriptor_.resize(kSlbpDims);
       window_descriptor(cells_, {x, y}, descriptor_.data());
       const float second =
           seg.hik->decision(descriptor_.data()) - seg.hik->threshold - params_.threshold_offset;
-      if (second < 0) return margin;  // near a head for the coarse search, not one
+      best_margin_ = std::max(best_margin_, second);  // the cascade's verdict is the evidence
+      if (second < 0) return margin;                  // near a head for the coarse search, not one
       margin = second;
     }
+    best_margin_ = std::max(best_margin_, margin);
     Candidate c;
     c.image = map_back(x + kCentre, y + kCentre);
     c.floor = calib.image_to_floor(c.image, win.head_height_m);

@@ -25,17 +25,23 @@ uint64_t mix(uint64_t seed, uint64_t a, uint64_t b) {
   return z ^ (z >> 31);
 }
 
-enum SetKind : uint64_t { kTrain = 1, kPool = 2, kValidation = 100, kHeldOut = 200 };
+enum SetKind : uint64_t { kTrain = 1, kPool = 2, kValidation = 3, kHeldOut = 4 };
 
-cv::Mat descriptors(const std::vector<cv::Mat>& patches, bool mirrored) {
+// One id per (kind, round): mining rounds never reuse the validation or held-out sets.
+uint64_t set_id(uint64_t kind, int round) {
+  return (kind << 32) | static_cast<uint32_t>(round);
+}
+
+cv::Mat descriptors(const std::vector<cv::Mat>& patches, const HeadWindowParams& window,
+                    bool mirrored) {
   cv::Mat out(static_cast<int>(patches.size() * (mirrored ? 2 : 1)), kSlbpDims, CV_32F);
   cv::Mat flipped;
   int row = 0;
   for (const cv::Mat& p : patches) {
-    patch_descriptor(p, out.ptr<float>(row++));
+    patch_descriptor(p, window, out.ptr<float>(row++));
     if (mirrored) {
       cv::flip(p, flipped, 1);
-      patch_descriptor(flipped, out.ptr<float>(row++));
+      patch_descriptor(flipped, window, out.ptr<float>(row++));
     }
   }
   return out;
@@ -193,6 +199,18 @@ float best_threshold(const HeadSegment& s, const cv::Mat& pos, const cv::Mat& ne
   return best_f1_threshold(std::move(d), pos.rows, 0);
 }
 
+// The segment as the model file gives it back (its precision), so that what is scored is what
+// is shipped.
+Status through_file(HeadSegment& segment, const HeadWindowParams& window) {
+  HeadModel tmp;
+  tmp.window = window;
+  tmp.segments.push_back(segment);
+  auto back = HeadModel::parse(tmp.to_json(), "(in memory)");
+  if (!back) return back.error();
+  segment = back->segments[0];
+  return Ok{};
+}
+
 Status validate(const HeadTrainConfig& c) {
   auto bad = [](const std::string& why) { return Error{ErrorCode::BadInput, "train: " + why}; };
   if (c.segment_edges_deg.size() < 2) return bad("at least two segment edges");
@@ -205,14 +223,21 @@ Status validate(const HeadTrainConfig& c) {
       c.max_hard_per_round < 0 || c.validation_positives < 1 || c.validation_negatives < 1 ||
       c.held_out_positives < 1 || c.held_out_negatives < 1)
     return bad("sample counts must be positive (rounds, pool may be 0)");
-  if (!(c.c > 0)) return bad("C must be positive");
+  if (!(c.c > 0) || !(c.hik_c > 0)) return bad("C must be positive");
+  if (c.footage_clips < 0 || c.footage_frames < 1 || c.footage_step < 1 ||
+      c.footage_negatives_per_frame < 0)
+    return bad("footage: clips >= 0, frames and step >= 1, negatives >= 0");
+  if (!(c.gate_recall > 0 && c.gate_recall <= 1)) return bad("gate_recall must be in (0, 1]");
+  if (c.hik_max_positives < 1 || c.hik_max_negatives < 1) return bad("HIK sample caps >= 1");
+  if (!(c.window.smooth_sigma_px >= 0 && c.window.smooth_sigma_px <= kMaxSmoothSigmaPx))
+    return bad(fmt::format("smoothing sigma must be in [0, {}]", kMaxSmoothSigmaPx));
   return Ok{};
 }
 
 PatchSet make_set(const HeadTrainConfig& c, size_t segment, uint64_t kind, int round, int pos,
                   int neg) {
   PatchSetConfig p;
-  p.seed = mix(c.seed, segment + 1, kind + static_cast<uint64_t>(round));
+  p.seed = mix(c.seed, segment + 1, set_id(kind, round));
   p.positives = pos;
   p.negatives = neg;
   p.min_tilt_deg = c.segment_edges_deg[segment];
@@ -221,8 +246,8 @@ PatchSet make_set(const HeadTrainConfig& c, size_t segment, uint64_t kind, int r
   PatchSet set = generate_patches(p);
   if (c.footage_clips > 0) {
     // Footage does not depend on the segment (one clip spans every tilt): seed by set only.
-    PatchSet f = footage_patches(c, mix(c.seed, 0x5eed, kind + static_cast<uint64_t>(round)),
-                                 p.min_tilt_deg, p.max_tilt_deg);
+    PatchSet f = footage_patches(c, mix(c.seed, 0x5eed, set_id(kind, round)), p.min_tilt_deg,
+                                 p.max_tilt_deg);
     if (pos > 1) set.positives.insert(set.positives.end(), f.positives.begin(), f.positives.end());
     set.negatives.insert(set.negatives.end(), f.negatives.begin(), f.negatives.end());
     set.negative_kinds.insert(set.negative_kinds.end(), f.negative_kinds.begin(),
@@ -316,17 +341,20 @@ PatchSet footage_patches(const HeadTrainConfig& config, uint64_t seed, float min
   return out;
 }
 
-void patch_descriptor(const cv::Mat& patch, float* out) {
+void patch_descriptor(const cv::Mat& patch, const HeadWindowParams& window, float* out) {
   CV_Assert(patch.type() == CV_8UC1 && patch.rows == kPatchSide && patch.cols == kPatchSide);
-  cv::Mat codes;
-  lbp_codes(patch, codes);
+  cv::Mat prepared = patch.clone(), codes;
+  prepare_canonical(prepared, window);
+  lbp_codes(prepared, codes);
   const SlbpIntegral integral(codes);
   slbp_descriptor(integral, {kPatchMargin, kPatchMargin}, out);
 }
 
-PatchScore score_patches(const HeadSegment& segment, const std::vector<cv::Mat>& positives,
+PatchScore score_patches(const HeadSegment& segment, const HeadWindowParams& window,
+                         const std::vector<cv::Mat>& positives,
                          const std::vector<cv::Mat>& negatives) {
-  return score_rows(segment, descriptors(positives, false), descriptors(negatives, false));
+  return score_rows(segment, descriptors(positives, window, false),
+                    descriptors(negatives, window, false));
 }
 
 Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainReport* report) {
@@ -343,14 +371,14 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
     sr.max_tilt_deg = config.segment_edges_deg[s + 1];
     const PatchSet train =
         make_set(config, s, kTrain, 0, config.positives, config.initial_negatives);
-    const cv::Mat pos = descriptors(train.positives, true);
-    cv::Mat neg = descriptors(train.negatives, false);
+    const cv::Mat pos = descriptors(train.positives, config.window, true);
+    cv::Mat neg = descriptors(train.negatives, config.window, false);
     sr.positives = pos.rows;
     sr.negatives_per_round.push_back(neg.rows);
     std::vector<Linear> stages{train_linear(pos, neg, config.c)};
     for (int round = 1; round <= config.rounds && config.pool_negatives > 0; ++round) {
       const PatchSet pool = make_set(config, s, kPool, round, 1, config.pool_negatives);
-      const cv::Mat cand = descriptors(pool.negatives, false);
+      const cv::Mat cand = descriptors(pool.negatives, config.window, false);
       // N_n: what every earlier classifier takes for a head, hardest first.
       std::vector<std::pair<float, int>> hard;
       for (int r = 0; r < cand.rows; ++r) {
@@ -390,18 +418,11 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
     seg.weights = final_stage.w;
     // Round-trip through the file's precision before tuning, so the shipped model is the one
     // that was scored.
-    {
-      HeadModel tmp;
-      tmp.window = config.window;
-      tmp.segments.push_back(seg);
-      auto back = HeadModel::parse(tmp.to_json(), "(in memory)");
-      if (!back) return back.error();
-      seg = back->segments[0];
-    }
+    if (Status ok = through_file(seg, config.window); !ok) return ok.error();
     const PatchSet val = make_set(config, s, kValidation, 0, config.validation_positives,
                                   config.validation_negatives);
-    const cv::Mat vpos = descriptors(val.positives, false),
-                  vneg = descriptors(val.negatives, false);
+    const cv::Mat vpos = descriptors(val.positives, config.window, false),
+                  vneg = descriptors(val.negatives, config.window, false);
     seg.threshold = best_threshold(seg, vpos, vneg);
     sr.validation_linear = score_rows(seg, vpos, vneg);
     if (config.hik) {
@@ -417,7 +438,7 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
                              : std::min(seg.threshold, pd[std::min(cut, pd.size() - 1)] - 1e-3f);
       const PatchSet fresh = make_set(config, s, kPool, 99, 1, config.pool_negatives);
       cv::Mat all_neg;
-      cv::vconcat(neg, descriptors(fresh.negatives, false), all_neg);
+      cv::vconcat(neg, descriptors(fresh.negatives, config.window, false), all_neg);
       const cv::Mat hp = rows_passing(seg, pos, gate, config.hik_max_positives, false);
       const cv::Mat hn = rows_passing(seg, all_neg, gate, config.hik_max_negatives, true);
       if (hp.rows > 0 && hn.rows > 0) {
@@ -437,29 +458,21 @@ Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainRepor
           if (HeadModel::decision(cascade, vneg.ptr<float>(r)) >= gate)
             d.emplace_back(cascade.hik->decision(vneg.ptr<float>(r)), false);
         cascade.hik->threshold = best_f1_threshold(d, vpos.rows - missed, missed);
-        HeadModel tmp;
-        tmp.window = config.window;
-        tmp.segments.push_back(cascade);
-        cascade = HeadModel::parse(tmp.to_json(), "(in memory)")->segments[0];
+        if (Status ok = through_file(cascade, config.window); !ok) return ok.error();
         if (score_rows(cascade, vpos, vneg).f1() > sr.validation_linear.f1()) {
           seg = std::move(cascade);
           sr.hik = true;
         }
       }
     }
-    {
-      HeadModel tmp;
-      tmp.window = config.window;
-      tmp.segments.push_back(seg);
-      seg = HeadModel::parse(tmp.to_json(), "(in memory)")->segments[0];
-    }
+    if (Status ok = through_file(seg, config.window); !ok) return ok.error();
     sr.threshold = seg.threshold;
     sr.validation = score_rows(seg, vpos, vneg);
 
     const PatchSet held =
         make_set(config, s, kHeldOut, 0, config.held_out_positives, config.held_out_negatives);
-    const cv::Mat hpos = descriptors(held.positives, false),
-                  hneg = descriptors(held.negatives, false);
+    const cv::Mat hpos = descriptors(held.positives, config.window, false),
+                  hneg = descriptors(held.negatives, config.window, false);
     sr.held_out = score_rows(seg, hpos, hneg);
     for (size_t r = 0; r < held.negatives.size(); ++r) {
       const std::string kind = negative_kind_name(held.negative_kinds[r]);

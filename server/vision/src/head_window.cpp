@@ -2,7 +2,15 @@
 
 #include <cmath>
 
+#include <opencv2/imgproc.hpp>
+
 namespace throng::vision {
+
+void prepare_canonical(cv::Mat& canonical, const HeadWindowParams& params) {
+  if (params.smooth_sigma_px > 0)
+    cv::GaussianBlur(canonical, canonical, cv::Size(0, 0), params.smooth_sigma_px, 0,
+                     cv::BORDER_REPLICATE);
+}
 
 double pixels_per_metre_at(const Calibration& calib, cv::Point2f floor, float height_m) {
   constexpr float h = 0.01f;

@@ -118,6 +118,8 @@ void SlbpCells::build(const cv::Mat& codes, int stride) {
 }
 
 const uint8_t* SlbpCells::cell(int x, int y) const {
+  CV_DbgAssert(x % stride_ == 0 && y % stride_ == 0 && x >= 0 && y >= 0 &&
+               x + kCell <= codes_.cols && y + kCell <= codes_.rows);
   const size_t at = static_cast<size_t>(y / stride_) * static_cast<size_t>(lattice_w_) +
                     static_cast<size_t>(x / stride_);
   uint8_t* h = &bins_[at * kSlbpBins];

@@ -66,6 +66,9 @@ int main(int argc, char** argv) {
   if (threads > 0) options.config.threads = threads;
   if (!detector.empty()) options.config.detector = detector;
   if (!model.empty()) options.config.head_model = model;
+  if (!model.empty() && options.config.detector != "slbp")
+    std::fprintf(stderr, "throng-eval: --model is not used with --detector %s\n",
+                 options.config.detector.c_str());
   // OpenCV's own parallel loops (MOG2, KNN, morphology, optical flow) get the same number of
   // threads as the codebook, so that the side-by-side timings compare like with like.
   cv::setNumThreads(options.config.threads);

@@ -110,7 +110,7 @@ struct HeadDetectorParams {
   // under it), or filled too.
   bool fill_from_blobs = true;
   // > 0: instead of the above, the region's blob detections are the people, each moved to the
-  // best head found within snap_m of it on the floor (heads give the position, the area the
+  // nearest head found within snap_m of it on the floor (heads give the position, the area the
   // count; the image box stays the blob's, the person's extent); a headless region is dropped
   // as above.
   float snap_m = 0.35f;  // [0, 2]
@@ -156,9 +156,10 @@ private:
     cv::Rect2f box;
     float margin;  // decision - threshold
   };
-  void search_region(const cv::Mat& gray, const cv::Mat& clean_mask, const Calibration& calib,
-                     const cv::Rect& bbox, cv::Point2f centroid, int max_heads);
-  void snap_region(const cv::Rect& bbox);
+  // Windows of region `label` (of labels_) into region_candidates_.
+  void search_region(const cv::Mat& gray, const Calibration& calib, const cv::Rect& bbox, int label,
+                     cv::Point2f centroid, int max_heads);
+  void snap_region(const std::vector<size_t>& blobs);  // indices into blob_detections_
   // A blob detection standing in for a head the classifier missed.
   static Candidate stand_in(const Detection& blob);
   // Greedy non-maximum suppression of `in` on the floor, best first, at most `limit` kept.
@@ -170,6 +171,8 @@ private:
   std::vector<Candidate> region_candidates_, kept_;
   std::vector<uint8_t> visited_;
   std::vector<Detection> blob_detections_;
+  std::vector<std::vector<size_t>> blobs_of_region_;  // by label
+  cv::Mat region_mask_;
   float best_margin_ = 0;  // of the region being searched, linear stage
   std::vector<float> descriptor_;
   cv::Mat canon_, canon_fg_, codes_;

@@ -11,7 +11,8 @@
 // Every sample has its own camera (straight down, 3-8 m high, a focal length giving shoulders of
 // about 25-110 image pixels), floor, light, photometrics (gain, gradient, blur, sensor noise),
 // drawn from its own random stream derived from (seed, kind of sample, index): a sample does not
-// depend on how many others are made, and the same config gives bit-identical patches anywhere.
+// depend on how many others are made, and the same config gives bit-identical patches with the
+// same build (compiler flags, libm, OpenCV) on any number of threads.
 //
 // Positives: one person (random build and looks, heading, gait phase), sometimes (p 0.35) with
 // one or two neighbours 0.4-0.7 m away side by side or behind, the head's centre within
@@ -76,7 +77,7 @@ struct PatchSample {
 PatchSample generate_positive(const PatchSetConfig& config, int index);
 PatchSample generate_negative(const PatchSetConfig& config, int index);
 
-// Same config (seed included) -> bit-identical patches, on any machine/thread count.
+// Same config (seed included) -> bit-identical patches with the same build, on any thread count.
 // Throws nothing but std::bad_alloc; a config out of range is clamped (clamp_patch_config).
 PatchSet generate_patches(const PatchSetConfig& config);
 

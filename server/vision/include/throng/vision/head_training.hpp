@@ -51,7 +51,13 @@ struct HeadTrainConfig {
   double gate_recall = 0.99;
   int hik_max_positives = 3000, hik_max_negatives = 4000;
   double hik_c = 1.0;
-  HeadWindowParams window;
+  // The canonical frame; smoothing sigma 0.8 px before LBP (0 -> 0.8: held-out F1 of segment
+  // 0 on patches 0.78 -> 0.82, docs/vision.md).
+  HeadWindowParams window = [] {
+    HeadWindowParams w;
+    w.smooth_sigma_px = 0.8f;
+    return w;
+  }();
 };
 
 // Windows of synthetic footage as patches (above), for one segment's tilt range.
@@ -86,14 +92,16 @@ struct HeadTrainReport {
   PatchScore held_out;  // all segments pooled
 };
 
-// The 1160-D descriptor of a kPatchSide patch's central window.
-void patch_descriptor(const cv::Mat& patch, float* out);
+// The 1160-D descriptor of a kPatchSide patch's central window (prepared as the detector
+// prepares its canonical image: prepare_canonical).
+void patch_descriptor(const cv::Mat& patch, const HeadWindowParams& window, float* out);
 
 // BadInput for a config out of range (counts < 1, edges not ascending in [0, 90]).
 Result<HeadModel> train_head_model(const HeadTrainConfig& config, HeadTrainReport* report);
 
 // A segment's decisions on patches: positives at or above threshold are hits.
-PatchScore score_patches(const HeadSegment& segment, const std::vector<cv::Mat>& positives,
+PatchScore score_patches(const HeadSegment& segment, const HeadWindowParams& window,
+                         const std::vector<cv::Mat>& positives,
                          const std::vector<cv::Mat>& negatives);
 
 }  // namespace throng::vision

@@ -26,7 +26,17 @@ struct HeadWindowParams {
   float head_height_m = 1.62f;  // the head's centre above the floor: detection -> floor point
   float body_height_m = 1.7f;   // for the vertical axis (rotation)
   float min_axis_px = 2.0f;     // shorter image axis than this: no rotation
+  // Gaussian smoothing of the canonical image before its LBP codes, sigma in canonical pixels
+  // (0: none). LBP compares single pixels, so sensor noise on dark, flat areas flips codes.
+  float smooth_sigma_px = 0.0f;
 };
+
+// At most this sigma: a 40-px training patch's 4-px margin holds the kernel's reach (3 sigma)
+// for its window's edge pixels, as the detector's larger canonical image does.
+inline constexpr float kMaxSmoothSigmaPx = 1.0f;
+
+// The canonical image as the descriptor sees it: smoothed in place by params.smooth_sigma_px.
+void prepare_canonical(cv::Mat& canonical, const HeadWindowParams& params);
 
 // Image -> canonical affine transform at floor point `floor`, such that image point `image_at`
 // maps to canonical point `canonical_at`. Canonical pixels: kSlbpWindow per window_m.
