@@ -443,6 +443,16 @@ TEST_F(ServerCliTest, BadCameraExitsWith5AndSaysWhy) {
            "--ticks", "10", "--as-fast-as-possible"});
   ASSERT_TRUE(exited_with(bad_file, 5));
   EXPECT_NE(bad_file.output.find("camera.json"), std::string::npos) << bad_file.output;
+
+  // A head model that is not there: refused at start-up, naming the file.
+  const fs::path no_model =
+      write_file("vision_no_model.json", R"({"heads": {"model": "no-such-model.json"}})");
+  const RunResult missing_model =
+      run({"--camera", "synthetic:people=2", "--vision-config", no_model.string(), "--no-net",
+           "--ticks", "10", "--as-fast-as-possible"});
+  ASSERT_TRUE(exited_with(missing_model, 5));
+  EXPECT_NE(missing_model.output.find("no-such-model.json"), std::string::npos)
+      << missing_model.output;
 }
 
 TEST_F(ServerCliTest, NoVisionRunsWithoutCameras) {

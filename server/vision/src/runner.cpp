@@ -61,6 +61,13 @@ Result<std::unique_ptr<VisionRunner>> VisionRunner::start(RunnerOptions options)
   if (Status ok = CodebookModel::validate(options.config.codebook, cv::Size(64, 64)); !ok) {
     return ok.error();
   }
+  // The head model is read when the first frame gives the pipeline its size; a missing or
+  // broken one is refused here, at start-up, naming the file.
+  if (options.config.detector == "slbp") {
+    const auto file =
+        options.config.head_model.empty() ? default_head_model_path() : options.config.head_model;
+    if (auto model = HeadModel::load(file); !model) return model.error();
+  }
   std::unique_ptr<VisionRunner> runner(
       new VisionRunner(std::move(options), std::move(calibration), std::move(source)));
   runner->thread_ = std::thread([r = runner.get()] { r->run(); });
