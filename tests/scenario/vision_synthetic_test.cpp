@@ -20,7 +20,7 @@ tv::VisionConfig shipped_config() {
 }
 
 // Floors for the head detector, a few points under what was measured (docs/vision.md): MOTA
-// 0.859 / 0.880, IDF1 0.765 / 0.824, detection F1 0.891 / 0.887 on seeds 11 / 33. The issue's
+// 0.860 / 0.880, IDF1 0.765 / 0.824, detection F1 0.891 / 0.886 on seeds 11 / 33. The issue's
 // targets (0.92, 0.9, 0.95) are not met.
 constexpr double kHeadMinMota = 0.82, kHeadMeanMota = 0.84, kHeadMeanIdf1 = 0.76,
                  kHeadMeanF1 = 0.86;

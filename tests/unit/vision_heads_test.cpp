@@ -161,7 +161,7 @@ TEST(HeadWindow, CanonicalTransformScalesAndTurnsThePersonUp) {
   EXPECT_NEAR(f.x, 20, 1e-6);  // straight below the head
   EXPECT_GT(f.y, 20);
   // Scale: window_m at shoulder height spans the window.
-  const double ppm = tv::pixels_per_metre_at(calib, floor, p.scale_height_m);
+  const double ppm = calib.pixels_per_metre(floor, p.scale_height_m);
   EXPECT_NEAR(ppm, 100 * 4.0 / (4.0 - p.scale_height_m), 0.5);
   EXPECT_NEAR(std::hypot(a(0, 0), a(1, 0)), tv::kSlbpWindow / (p.window_m * ppm), 1e-6);
   // Tilt grows with the distance from the nadir.

@@ -157,15 +157,38 @@ std::vector<Detection> find_blobs(const cv::Mat& fg_mask, const Calibration& cal
   return find_blobs_in_clean_mask(m, calib, params);
 }
 
+void label_regions(const cv::Mat& clean_mask, Regions& out) {
+  out.count = 0;
+  if (clean_mask.empty() || clean_mask.type() != CV_8UC1) return;
+  out.count =
+      cv::connectedComponentsWithStats(clean_mask, out.labels, out.stats, out.centroids, 8, CV_32S);
+}
+
+int people_in_region(double ratio, const BlobParams& params) {
+  if (!(ratio >= params.min_area_ratio)) return 0;
+  if (ratio < params.split_ratio) return 1;
+  return static_cast<int>(
+      std::lround(std::clamp(ratio, 2.0, static_cast<double>(std::max(2, params.max_split)))));
+}
+
 std::vector<Detection> find_blobs_in_clean_mask(const cv::Mat& m, const Calibration& calib,
                                                 const BlobParams& params) {
+  Regions regions;
+  label_regions(m, regions);
+  return find_blobs_in_regions(regions, calib, params);
+}
+
+std::vector<Detection> find_blobs_in_regions(const Regions& regions, const Calibration& calib,
+                                             const BlobParams& params,
+                                             std::vector<int>* region_of) {
   std::vector<Detection> out;
-  if (m.empty() || m.type() != CV_8UC1) return out;
-  cv::Mat labels, stats, centroids;
-  const int n = cv::connectedComponentsWithStats(m, labels, stats, centroids, 8, CV_32S);
+  if (region_of) region_of->clear();
+  const cv::Mat& labels = regions.labels;
+  const cv::Mat& stats = regions.stats;
+  const cv::Mat& centroids = regions.centroids;
   std::vector<cv::Point> pixels;
   std::vector<float> scratch;
-  for (int l = 1; l < n; ++l) {
+  for (int l = 1; l < regions.count; ++l) {
     const int area = stats.at<int>(l, cv::CC_STAT_AREA);
     if (area < params.min_area_px) continue;
     const cv::Point2f c(static_cast<float>(centroids.at<double>(l, 0)),
@@ -174,7 +197,8 @@ std::vector<Detection> find_blobs_in_clean_mask(const cv::Mat& m, const Calibrat
     const double expected = expected_person_area_px(calib, floor, params);
     if (!(expected > 0)) continue;
     const double ratio = area / expected;
-    if (ratio < params.min_area_ratio) continue;
+    const int k = people_in_region(ratio, params);
+    if (k == 0) continue;
     const cv::Rect box(stats.at<int>(l, cv::CC_STAT_LEFT), stats.at<int>(l, cv::CC_STAT_TOP),
                        stats.at<int>(l, cv::CC_STAT_WIDTH), stats.at<int>(l, cv::CC_STAT_HEIGHT));
     std::vector<cv::Point>& pts = pixels;
@@ -184,13 +208,12 @@ std::vector<Detection> find_blobs_in_clean_mask(const cv::Mat& m, const Calibrat
       for (int x = box.x; x < box.x + box.width; ++x)
         if (row[x] == l) pts.emplace_back(x, y);
     }
-    if (ratio < params.split_ratio) {
+    if (k == 1) {
       out.push_back(
           {cv::Rect2f(box), c, person_floor(pts, c, calib, params, scratch), area_score(ratio)});
+      if (region_of) region_of->push_back(l);
       continue;
     }
-    const int k = static_cast<int>(
-        std::lround(std::clamp(ratio, 2.0, static_cast<double>(std::max(2, params.max_split)))));
     const std::vector<int> part = split_pixels(pts, k);
     std::vector<cv::Point> member;
     for (int c2 = 0; c2 < k; ++c2) {
@@ -218,6 +241,7 @@ std::vector<Detection> find_blobs_in_clean_mask(const cv::Mat& m, const Calibrat
       out.push_back({cv::Rect2f(static_cast<float>(x0), static_cast<float>(y0),
                                 static_cast<float>(x1 - x0 + 1), static_cast<float>(y1 - y0 + 1)),
                      pc, pf, area_score(pr)});
+      if (region_of) region_of->push_back(l);
     }
   }
   return out;

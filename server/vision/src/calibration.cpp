@@ -344,13 +344,13 @@ cv::Point2f Calibration::floor_to_image(cv::Point2f floor, float height_m) const
   return {static_cast<float>(p.x), static_cast<float>(p.y)};
 }
 
-double Calibration::pixels_per_metre(cv::Point2f floor) const {
-  // Central differences of floor -> image (lens included) over +-1 cm.
+double Calibration::pixels_per_metre(cv::Point2f floor, float height_m) const {
+  // Central differences of floor -> image (lens included) over +-1 cm, at that height.
   constexpr float h = 0.01f;
-  const cv::Point2f dx =
-      floor_to_image(floor + cv::Point2f(h, 0)) - floor_to_image(floor - cv::Point2f(h, 0));
-  const cv::Point2f dy =
-      floor_to_image(floor + cv::Point2f(0, h)) - floor_to_image(floor - cv::Point2f(0, h));
+  const cv::Point2f dx = floor_to_image(floor + cv::Point2f(h, 0), height_m) -
+                         floor_to_image(floor - cv::Point2f(h, 0), height_m);
+  const cv::Point2f dy = floor_to_image(floor + cv::Point2f(0, h), height_m) -
+                         floor_to_image(floor - cv::Point2f(0, h), height_m);
   const double det =
       (static_cast<double>(dx.x) * dy.y - static_cast<double>(dx.y) * dy.x) / (4.0 * h * h);
   return std::sqrt(std::abs(det));

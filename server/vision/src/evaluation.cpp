@@ -120,12 +120,8 @@ Status run_variant(Variant& v, const Frame& frame, const Calibration& calib,
   cv::threshold(v.fg, binary, 200, 255, cv::THRESH_BINARY);  // shadows (127) out
   clean_foreground(binary, config.blobs, v.fg);              // the same clean-up as the pipeline's
   const Clock::time_point t_heads = Clock::now();
-  if (v.heads) {
-    cv::cvtColor(frame.image, v.gray, cv::COLOR_BGR2GRAY);
-    v.detections = v.heads->detect(v.gray, v.fg, calib);
-  } else {
-    v.detections = find_blobs_in_clean_mask(v.fg, calib, config.blobs);
-  }
+  v.detections =
+      find_people(frame.image, v.fg, calib, config.blobs, v.heads ? &*v.heads : nullptr, v.gray);
   v.heads_ms.push_back(v.heads ? ms_between(t_heads, Clock::now()) : 0.0);
   if (config.tracker.appearance_weight_m > 0) {
     cv::Mat hsv;

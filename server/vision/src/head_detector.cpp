@@ -38,7 +38,7 @@ double rounded(float v) {
 
 // Decision margin given to a blob detection that stands in for a missed head: below every
 // head's (>= 0), so suppression keeps a head over it.
-constexpr float kFillMargin = -1.0f;
+constexpr float kStandInMargin = -1.0f;
 
 // sqrt of a region's bin count (0..256 for a 16 x 16 region).
 const std::array<float, 257>& sqrt_table() {
@@ -248,8 +248,6 @@ Status validate_head_params(const HeadDetectorParams& p) {
   if (p.min_region_px < 0) return out_of_range("min_region_px", p.min_region_px, ">= 0");
   if (p.extra_per_region < 0 || p.extra_per_region > 8)
     return out_of_range("extra_per_region", p.extra_per_region, "[0, 8]");
-  if (!(p.fill_min_m > 0 && p.fill_min_m <= 2))
-    return out_of_range("fill_min_m", p.fill_min_m, "(0, 2]");
   if (!(p.snap_m >= 0 && p.snap_m <= 2)) return out_of_range("snap_m", p.snap_m, "[0, 2]");
   if (!(p.coarse_slack <= 10)) return out_of_range("coarse_slack", p.coarse_slack, "<= 10");
   if (!(p.roi_margin >= 0 && p.roi_margin <= 2))
@@ -257,77 +255,62 @@ Status validate_head_params(const HeadDetectorParams& p) {
   return Ok{};
 }
 
-float HeadDetector::window_decision(const SlbpCells& cells, cv::Point top_left,
-                                    const HeadSegment& segment) {
-  const auto& sq = sqrt_table();
-  const float* w = segment.weights.data();
+namespace {
+
+// Visits a window's 20 S-LBP region histograms in the descriptor's order (slbp.hpp: the 2 x 2
+// regions of 16 px, four cells each, then the 4 x 4 of 8 px, one cell each) as
+// visit(region, counts, |counts|_1).
+template <class Visit>
+void for_each_region(const SlbpCells& cells, cv::Point top_left, Visit&& visit) {
   constexpr int kCell = SlbpCells::kCell;
   const uint8_t* cell[4][4];
   for (int gy = 0; gy < 4; ++gy)
     for (int gx = 0; gx < 4; ++gx)
       cell[gy][gx] = cells.cell(top_left.x + gx * kCell, top_left.y + gy * kCell);
-  double acc = segment.bias;
-  // 2 x 2 regions of 16 x 16 (regions 0-3): four cells each.
-  for (int ry = 0; ry < 2; ++ry) {
+  std::array<int, kSlbpBins> v{};
+  for (int ry = 0; ry < 2; ++ry)
     for (int rx = 0; rx < 2; ++rx) {
       const uint8_t* a = cell[2 * ry][2 * rx];
       const uint8_t* b = cell[2 * ry][2 * rx + 1];
       const uint8_t* c = cell[2 * ry + 1][2 * rx];
       const uint8_t* d = cell[2 * ry + 1][2 * rx + 1];
-      const float* wr = w + (ry * 2 + rx) * kSlbpBins;
       int l1 = 0;
-      float dot = 0;
-      for (int k = 0; k < kSlbpBins; ++k) {
-        const int v = a[k] + b[k] + c[k] + d[k];
-        l1 += v;
-        dot += wr[k] * sq[static_cast<size_t>(v)];
-      }
-      if (l1 > 0) acc += dot / std::sqrt(static_cast<double>(l1) + 1e-6);
+      for (size_t k = 0; k < kSlbpBins; ++k) l1 += v[k] = a[k] + b[k] + c[k] + d[k];
+      visit(ry * 2 + rx, v.data(), l1);
     }
-  }
-  // 4 x 4 regions of 8 x 8 (regions 4-19): one cell each.
-  for (int gy = 0; gy < 4; ++gy) {
+  for (int gy = 0; gy < 4; ++gy)
     for (int gx = 0; gx < 4; ++gx) {
-      const uint8_t* h = cell[gy][gx];
-      const float* wr = w + (4 + gy * 4 + gx) * kSlbpBins;
       int l1 = 0;
-      float dot = 0;
-      for (int k = 0; k < kSlbpBins; ++k) {
-        l1 += h[k];
-        dot += wr[k] * sq[h[k]];
-      }
-      if (l1 > 0) acc += dot / std::sqrt(static_cast<double>(l1) + 1e-6);
+      for (size_t k = 0; k < kSlbpBins; ++k) l1 += v[k] = cell[gy][gx][k];
+      visit(4 + gy * 4 + gx, v.data(), l1);
     }
-  }
+}
+
+}  // namespace
+
+float HeadDetector::window_decision(const SlbpCells& cells, cv::Point top_left,
+                                    const HeadSegment& segment) {
+  // Seed eq. 6 per region, rearranged: w . sqrt(v / (|v|_1 + e)) = (w . sqrt(v)) /
+  // sqrt(|v|_1 + e), with sqrt(v) from a table: no division or sqrt per bin.
+  const auto& sq = sqrt_table();
+  double acc = segment.bias;
+  for_each_region(cells, top_left, [&](int region, const int* v, int l1) {
+    if (l1 == 0) return;
+    const float* wr = segment.weights.data() + region * kSlbpBins;
+    float dot = 0;
+    for (int k = 0; k < kSlbpBins; ++k) dot += wr[k] * sq[static_cast<size_t>(v[k])];
+    acc += dot / std::sqrt(static_cast<double>(l1) + 1e-6);
+  });
   return static_cast<float>(acc);
 }
 
 void HeadDetector::window_descriptor(const SlbpCells& cells, cv::Point top_left, float* out) {
-  constexpr int kCell = SlbpCells::kCell;
-  const uint8_t* cell[4][4];
-  for (int gy = 0; gy < 4; ++gy)
-    for (int gx = 0; gx < 4; ++gx)
-      cell[gy][gx] = cells.cell(top_left.x + gx * kCell, top_left.y + gy * kCell);
   const auto& sq = sqrt_table();
-  auto normalise = [&](const int* v, float* f) {  // seed eq. 6
-    int l1 = 0;
-    for (int k = 0; k < kSlbpBins; ++k) l1 += v[k];
+  for_each_region(cells, top_left, [&](int region, const int* v, int l1) {  // seed eq. 6
     const float inv = l1 > 0 ? static_cast<float>(1.0 / std::sqrt(l1 + 1e-6)) : 0.0f;
+    float* f = out + region * kSlbpBins;
     for (int k = 0; k < kSlbpBins; ++k) f[k] = sq[static_cast<size_t>(v[k])] * inv;
-  };
-  std::array<int, kSlbpBins> v{};
-  for (int ry = 0; ry < 2; ++ry)
-    for (int rx = 0; rx < 2; ++rx) {
-      for (int k = 0; k < kSlbpBins; ++k)
-        v[static_cast<size_t>(k)] = cell[2 * ry][2 * rx][k] + cell[2 * ry][2 * rx + 1][k] +
-                                    cell[2 * ry + 1][2 * rx][k] + cell[2 * ry + 1][2 * rx + 1][k];
-      normalise(v.data(), out + (ry * 2 + rx) * kSlbpBins);
-    }
-  for (int gy = 0; gy < 4; ++gy)
-    for (int gx = 0; gx < 4; ++gx) {
-      for (int k = 0; k < kSlbpBins; ++k) v[static_cast<size_t>(k)] = cell[gy][gx][k];
-      normalise(v.data(), out + (4 + gy * 4 + gx) * kSlbpBins);
-    }
+  });
 }
 
 HeadDetector::HeadDetector(HeadModel model, HeadDetectorParams params, BlobParams blobs)
@@ -359,7 +342,7 @@ HeadDetector::Candidate HeadDetector::stand_in(const Detection& blob) {
   c.image = blob.image_point;
   c.floor = blob.floor;
   c.box = blob.box;
-  c.margin = kFillMargin;
+  c.margin = kStandInMargin;
   return c;
 }
 
@@ -416,78 +399,37 @@ std::vector<Detection> HeadDetector::detect(const cv::Mat& gray, const cv::Mat& 
       clean_mask.type() != CV_8UC1 || model_.segments.empty()) {
     return {};
   }
-  const int n =
-      cv::connectedComponentsWithStats(clean_mask, labels_, stats_, centroids_, 8, CV_32S);
+  label_regions(clean_mask, regions_);
+  const cv::Mat& stats = regions_.stats;
   const bool snap = params_.snap_m > 0;
-  const bool fill = !snap && params_.cap_by_area && params_.fill_from_blobs;
-  blobs_of_region_.assign(static_cast<size_t>(std::max(n, 1)), {});
-  if (fill || snap) {
-    blob_detections_ = find_blobs_in_clean_mask(clean_mask, calib, blobs_);
-    // Each blob detection belongs to exactly one region: the one under its box's centre (a
-    // split part's box centre lies on its own pixels), else the first whose box holds it.
-    for (size_t b = 0; b < blob_detections_.size(); ++b) {
-      const cv::Rect2f& box = blob_detections_[b].box;
-      const cv::Point mid(
-          std::clamp(static_cast<int>(box.x + box.width / 2), 0, labels_.cols - 1),
-          std::clamp(static_cast<int>(box.y + box.height / 2), 0, labels_.rows - 1));
-      int label = labels_.at<int>(mid);
-      for (int i = 1; label == 0 && i < n; ++i) {
-        const cv::Rect r(stats_.at<int>(i, cv::CC_STAT_LEFT), stats_.at<int>(i, cv::CC_STAT_TOP),
-                         stats_.at<int>(i, cv::CC_STAT_WIDTH),
-                         stats_.at<int>(i, cv::CC_STAT_HEIGHT));
-        if (r.contains(mid)) label = i;
-      }
-      if (label > 0) blobs_of_region_[static_cast<size_t>(label)].push_back(b);
-    }
+  blobs_of_region_.assign(static_cast<size_t>(std::max(regions_.count, 1)), {});
+  if (snap) {
+    blob_detections_ = find_blobs_in_regions(regions_, calib, blobs_, &blob_region_);
+    for (size_t b = 0; b < blob_detections_.size(); ++b)
+      blobs_of_region_[static_cast<size_t>(blob_region_[b])].push_back(b);
   }
-  for (int i = 1; i < n; ++i) {
-    if (stats_.at<int>(i, cv::CC_STAT_AREA) < params_.min_region_px) continue;
-    const cv::Rect bbox(stats_.at<int>(i, cv::CC_STAT_LEFT), stats_.at<int>(i, cv::CC_STAT_TOP),
-                        stats_.at<int>(i, cv::CC_STAT_WIDTH),
-                        stats_.at<int>(i, cv::CC_STAT_HEIGHT));
-    const cv::Point2f centroid(static_cast<float>(centroids_.at<double>(i, 0)),
-                               static_cast<float>(centroids_.at<double>(i, 1)));
-    int max_heads = 64, people = 0;
+  for (int i = 1; i < regions_.count; ++i) {
+    const int area = stats.at<int>(i, cv::CC_STAT_AREA);
+    if (area < params_.min_region_px) continue;
+    const cv::Rect bbox(stats.at<int>(i, cv::CC_STAT_LEFT), stats.at<int>(i, cv::CC_STAT_TOP),
+                        stats.at<int>(i, cv::CC_STAT_WIDTH), stats.at<int>(i, cv::CC_STAT_HEIGHT));
+    const cv::Point2f centroid(static_cast<float>(regions_.centroids.at<double>(i, 0)),
+                               static_cast<float>(regions_.centroids.at<double>(i, 1)));
+    int max_heads = 64;
     if (params_.cap_by_area) {
       const cv::Point2f floor = calib.image_to_floor(centroid, blobs_.point_height_m);
       const double expected = expected_person_area_px(calib, floor, blobs_);
       if (!(expected > 0)) continue;
-      const double ratio = stats_.at<int>(i, cv::CC_STAT_AREA) / expected;
-      if (ratio < blobs_.min_area_ratio) continue;
-      people = ratio < blobs_.split_ratio
-                   ? 1
-                   : std::min(blobs_.max_split, std::max(2, static_cast<int>(std::lround(ratio))));
+      const int people = people_in_region(area / expected, blobs_);
+      if (people == 0) continue;
       max_heads = people + params_.extra_per_region;
     }
     region_candidates_.clear();
     search_region(gray, calib, bbox, i, centroid, max_heads);
-    if (snap) {
+    if (snap)
       snap_region(blobs_of_region_[static_cast<size_t>(i)]);
-      continue;
-    }
-    const size_t first = candidates_.size();
-    suppress(region_candidates_, static_cast<size_t>(max_heads), candidates_);
-    const int heads = static_cast<int>(candidates_.size() - first);
-    if (!fill || heads >= people) continue;
-    if (heads == 0 && params_.reject_headless && !(best_margin_ >= params_.headless_min_margin))
-      continue;
-    // Fewer heads than the area says people: the region is people (a head was found, or
-    // headless regions are kept), so its blob detections far from every head found stand
-    // for the ones the classifier missed, after the heads.
-    int missing = people - heads;
-    const float r2 = params_.fill_min_m * params_.fill_min_m;
-    for (size_t index : blobs_of_region_[static_cast<size_t>(i)]) {
-      if (missing == 0) break;
-      const Detection& b = blob_detections_[index];
-      const bool near_head = std::any_of(candidates_.begin() + static_cast<std::ptrdiff_t>(first),
-                                         candidates_.end(), [&](const Candidate& c) {
-                                           const cv::Point2f d = c.floor - b.floor;
-                                           return d.dot(d) < r2;
-                                         });
-      if (near_head) continue;
-      candidates_.push_back(stand_in(b));
-      --missing;
-    }
+    else
+      suppress(region_candidates_, static_cast<size_t>(max_heads), candidates_);
   }
 
   // Regions' grown boxes overlap: a head near two regions is one head.
@@ -549,8 +491,8 @@ void HeadDetector::search_region(const cv::Mat& gray, const Calibration& calib,
       cv::Rect(
           cv::Point(static_cast<int>(std::floor(x0)), static_cast<int>(std::floor(y0))),
           cv::Point(static_cast<int>(std::ceil(x1)) + 1, static_cast<int>(std::ceil(y1)) + 1)) &
-      cv::Rect(0, 0, labels_.cols, labels_.rows);
-  cv::compare(labels_(src), label, region_mask_, cv::CMP_EQ);
+      cv::Rect(0, 0, regions_.labels.cols, regions_.labels.rows);
+  cv::compare(regions_.labels(src), label, region_mask_, cv::CMP_EQ);
   cv::Matx23d a_src = a;  // the same transform, for coordinates relative to src
   a_src(0, 2) += a(0, 0) * src.x + a(0, 1) * src.y;
   a_src(1, 2) += a(1, 0) * src.x + a(1, 1) * src.y;

@@ -12,17 +12,6 @@ void prepare_canonical(cv::Mat& canonical, const HeadWindowParams& params) {
                      cv::BORDER_REPLICATE);
 }
 
-double pixels_per_metre_at(const Calibration& calib, cv::Point2f floor, float height_m) {
-  constexpr float h = 0.01f;
-  const cv::Point2f dx = calib.floor_to_image(floor + cv::Point2f(h, 0), height_m) -
-                         calib.floor_to_image(floor - cv::Point2f(h, 0), height_m);
-  const cv::Point2f dy = calib.floor_to_image(floor + cv::Point2f(0, h), height_m) -
-                         calib.floor_to_image(floor - cv::Point2f(0, h), height_m);
-  const double det =
-      (static_cast<double>(dx.x) * dy.y - static_cast<double>(dx.y) * dy.x) / (4.0 * h * h);
-  return std::sqrt(std::abs(det));
-}
-
 double view_tilt_deg(const Calibration& calib, cv::Point2f floor, const HeadWindowParams& params) {
   const CameraGeometry& g = calib.geometry();
   const double above = g.height_m - params.scale_height_m;
@@ -33,7 +22,7 @@ double view_tilt_deg(const Calibration& calib, cv::Point2f floor, const HeadWind
 
 cv::Matx23d canonical_transform(const Calibration& calib, cv::Point2f floor, cv::Point2f image_at,
                                 cv::Point2f canonical_at, const HeadWindowParams& params) {
-  double ppm = pixels_per_metre_at(calib, floor, params.scale_height_m);
+  double ppm = calib.pixels_per_metre(floor, params.scale_height_m);
   if (!(ppm > 0) || !std::isfinite(ppm)) ppm = 1;
   const double k = kSlbpWindow / (params.window_m * ppm);
   // Rotation taking the image axis u (feet -> head) to canonical up (0, -1).

@@ -61,6 +61,14 @@ void describe_appearance(const cv::Mat& bgr, const cv::Mat& mask, Detection& d, 
     for (float& b : d.appearance) b /= total;
 }
 
+std::vector<Detection> find_people(const cv::Mat& bgr, const cv::Mat& clean_mask,
+                                   const Calibration& calib, const BlobParams& blobs,
+                                   HeadDetector* heads, cv::Mat& gray) {
+  if (heads == nullptr) return find_blobs_in_clean_mask(clean_mask, calib, blobs);
+  cv::cvtColor(bgr, gray, cv::COLOR_BGR2GRAY);
+  return heads->detect(gray, clean_mask, calib);
+}
+
 Result<Pipeline> Pipeline::create(Calibration calibration, VisionConfig config, cv::Size size) {
   if (size.width <= 0 || size.height <= 0) {
     return Error{ErrorCode::BadInput,
@@ -150,12 +158,8 @@ Result<const TrackSet*> Pipeline::process(const Frame& frame) {
   const Clock::time_point t_bg = Clock::now();
   clean_foreground(raw_foreground_, config_.blobs, foreground_);
   const Clock::time_point t_clean = Clock::now();
-  if (heads_) {
-    cv::cvtColor(frame.image, gray_, cv::COLOR_BGR2GRAY);
-    detections_ = heads_->detect(gray_, foreground_, calibration_);
-  } else {
-    detections_ = find_blobs_in_clean_mask(foreground_, calibration_, config_.blobs);
-  }
+  detections_ = find_people(frame.image, foreground_, calibration_, config_.blobs,
+                            heads_ ? &*heads_ : nullptr, gray_);
   const Clock::time_point t_detect = Clock::now();
   if (config_.tracker.appearance_weight_m > 0)
     for (Detection& d : detections_) describe_appearance(frame.image, foreground_, d, hsv_);

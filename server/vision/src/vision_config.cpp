@@ -114,10 +114,8 @@ void describe(HeadDetectorParams& p, F&& f) {
   f("roi_margin", p.roi_margin);
   f("cap_by_area", p.cap_by_area);
   f("coarse_slack", p.coarse_slack);
-  f("fill_from_blobs", p.fill_from_blobs);
   f("reject_headless", p.reject_headless);
   f("headless_min_margin", p.headless_min_margin);
-  f("fill_min_m", p.fill_min_m);
   f("snap_m", p.snap_m);
   f("extra_per_region", p.extra_per_region);
 }

@@ -79,6 +79,24 @@ void clean_foreground(const cv::Mat& fg_mask, const BlobParams& params, cv::Mat&
 std::vector<Detection> find_blobs_in_clean_mask(const cv::Mat& clean_mask, const Calibration& calib,
                                                 const BlobParams& params);
 
+// The connected components (8-connected) of a cleaned mask: what find_blobs_in_clean_mask
+// splits, and what the head detector searches region by region, labelled once a frame.
+struct Regions {
+  cv::Mat labels;     // CV_32S, 0 background
+  cv::Mat stats;      // cv::connectedComponentsWithStats
+  cv::Mat centroids;  // CV_64F
+  int count = 0;      // labels 1 .. count - 1 are regions
+};
+void label_regions(const cv::Mat& clean_mask, Regions& out);  // empty or wrong type: none
+// find_blobs_in_clean_mask on regions already labelled; region_of (if given) gets each
+// detection's region label.
+std::vector<Detection> find_blobs_in_regions(const Regions& regions, const Calibration& calib,
+                                             const BlobParams& params,
+                                             std::vector<int>* region_of = nullptr);
+// How many people a region of `ratio` times one person's expected area holds: 0 below
+// min_area_ratio (noise), 1 below split_ratio, else round(ratio) within [2, max_split].
+int people_in_region(double ratio, const BlobParams& params);
+
 // The expected image area in pixels of one person whose blob centroid is at `floor` (above).
 double expected_person_area_px(const Calibration& calib, cv::Point2f floor,
                                const BlobParams& params);

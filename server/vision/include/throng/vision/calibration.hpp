@@ -52,8 +52,9 @@ public:
   [[nodiscard]] cv::Point2f image_to_floor(cv::Point2f pixel, float height_m = 0) const;
   [[nodiscard]] cv::Point2f floor_to_image(cv::Point2f floor, float height_m = 0) const;
   // Local image scale at a floor point (sqrt of the floor->image Jacobian's determinant):
-  // what a 1 m x 1 m patch of floor there covers, as pixels per metre.
-  [[nodiscard]] double pixels_per_metre(cv::Point2f floor) const;
+  // what a 1 m x 1 m patch there covers, as pixels per metre; at height_m above the floor (a
+  // horizontal patch that high; the floor's scale when the camera height is unknown).
+  [[nodiscard]] double pixels_per_metre(cv::Point2f floor, float height_m = 0) const;
 
   // RMS distance in metres between floor_points and the mapped image_points (the fit's error).
   [[nodiscard]] double floor_rms_error(const std::vector<cv::Point2d>& image_points,

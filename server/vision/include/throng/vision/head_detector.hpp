@@ -97,30 +97,23 @@ struct HeadDetectorParams {
   // The region's bounding box is grown by this fraction of the window's image size so that
   // windows can centre on heads at the region's edge.
   float roi_margin = 0.5f;  // [0, 2]
-  // A region holds at most as many heads as its area says people (blobs.hpp: 1 below
-  // split_ratio of one person's expected area, else max(2, round(area / A))), plus
-  // extra_per_region: the best-scoring heads are kept. The area is a good count and a poor
-  // position; the heads are good positions, and windows on a person's shoulders, arms or
-  // legs score high often enough that without this a person would come out as several.
-  bool cap_by_area = true;
-  // With cap_by_area: a region with fewer heads than people gets the blob detections (blobs.hpp)
-  // that are at least fill_min_m from every head found, up to its count; a region in which no
-  // head was found is dropped (reject_headless: a bag, a cart, a shadow) unless its best
-  // window came within headless_min_margin of the threshold (a person whose head scored just
-  // under it), or filled too.
-  bool fill_from_blobs = true;
-  // > 0: instead of the above, the region's blob detections are the people, each moved to the
-  // nearest head found within snap_m of it on the floor (heads give the position, the area the
-  // count; the image box stays the blob's, the person's extent); a headless region is dropped
-  // as above.
+  // How windows become people. snap_m > 0 (the default): the region's blob detections
+  // (blobs.hpp) are the people, each moved to the nearest head found within snap_m of it on
+  // the floor: the heads give the position, the area the count, and the image box stays the
+  // blob's (the person's extent). A region in which no window came within headless_min_margin
+  // of the threshold is dropped (reject_headless: a bag, a cart, a shadow).
   float snap_m = 0.35f;  // [0, 2]
   bool reject_headless = true;
   float headless_min_margin = -1.0f;
-  float fill_min_m = 0.45f;  // (0, 2]
+  // snap_m 0: the heads alone, and with cap_by_area at most as many per region as its area
+  // says people (people_in_region), plus extra_per_region, the best-scoring first: windows on
+  // a person's shoulders, arms or legs score high often enough that without the cap a person
+  // would come out as several.
+  bool cap_by_area = true;
+  int extra_per_region = 0;  // [0, 8]
   // Coarse to fine: windows 2 strides apart first, then the neighbours of those within this
   // much of the threshold (decision units). < 0: every window at one stride.
   float coarse_slack = 0.6f;
-  int extra_per_region = 0;  // [0, 8]
 };
 [[nodiscard]] Status validate_head_params(const HeadDetectorParams& params);
 
@@ -156,7 +149,7 @@ private:
     cv::Rect2f box;
     float margin;  // decision - threshold
   };
-  // Windows of region `label` (of labels_) into region_candidates_.
+  // Windows of region `label` (of regions_) into region_candidates_.
   void search_region(const cv::Mat& gray, const Calibration& calib, const cv::Rect& bbox, int label,
                      cv::Point2f centroid, int max_heads);
   void snap_region(const std::vector<size_t>& blobs);  // indices into blob_detections_
@@ -170,7 +163,9 @@ private:
   BlobParams blobs_;
   std::vector<Candidate> region_candidates_, kept_;
   std::vector<uint8_t> visited_;
+  Regions regions_;
   std::vector<Detection> blob_detections_;
+  std::vector<int> blob_region_;                      // label of each blob detection
   std::vector<std::vector<size_t>> blobs_of_region_;  // by label
   cv::Mat region_mask_;
   float best_margin_ = 0;  // of the region being searched, linear stage
@@ -180,7 +175,6 @@ private:
   cv::Mat fg_integral_;
   std::vector<Candidate> candidates_;
   int64_t windows_ = 0;
-  cv::Mat labels_, stats_, centroids_;
 };
 
 }  // namespace throng::vision

@@ -43,10 +43,6 @@ void prepare_canonical(cv::Mat& canonical, const HeadWindowParams& params);
 cv::Matx23d canonical_transform(const Calibration& calib, cv::Point2f floor, cv::Point2f image_at,
                                 cv::Point2f canonical_at, const HeadWindowParams& params);
 
-// Image pixels per metre at height `height_m` above floor point `floor` (central differences of
-// floor_to_image at that height; the floor's scale when the camera height is unknown).
-double pixels_per_metre_at(const Calibration& calib, cv::Point2f floor, float height_m);
-
 // Angle between the camera's line of sight to the shoulders of a person standing at `floor` and
 // the vertical, degrees: 0 under the camera, growing outwards. 0 without a known camera height.
 // Perspective segments are ranges of this angle.

@@ -64,6 +64,12 @@ struct StageTimes {  // milliseconds of the last process() call
 void describe_appearance(const cv::Mat& bgr, const cv::Mat& clean_mask, Detection& detection,
                          cv::Mat& hsv);
 
+// The people in a frame's cleaned foreground (0/255): the head detector's when given (it reads
+// the frame in grey; `gray` is scratch), else the blobs'.
+std::vector<Detection> find_people(const cv::Mat& bgr, const cv::Mat& clean_mask,
+                                   const Calibration& calib, const BlobParams& blobs,
+                                   HeadDetector* heads, cv::Mat& gray);
+
 class Pipeline {
 public:
   // With detector "slbp" the model file is loaded here: a missing or corrupt file is an error
