@@ -100,6 +100,8 @@ void write_body(ByteWriter& w, const OperatorCommand& m) {
   w.i32(m.arg);
   w.f32(m.x);
   w.f32(m.y);
+  w.f32(m.radius);
+  w.f32(m.value);
   put_str(w, m.text, kMaxTextBytes);
 }
 
@@ -130,6 +132,24 @@ void write_body(ByteWriter& w, const Bye& m) {
   put_str(w, m.text, kMaxTextBytes);
 }
 
+// Tracks beyond kMaxTracks are cut (the encoder never writes a frame its decoder rejects).
+void write_body(ByteWriter& w, const TrackSet& m) {
+  put_str(w, m.camera, kMaxNameBytes);
+  w.u32(m.sequence);
+  w.u64(m.capture_unix_us);
+  const auto n = static_cast<uint16_t>(std::min(m.tracks.size(), kMaxTracks));
+  w.u16(n);
+  for (size_t i = 0; i < n; ++i) {
+    const TrackInfo& t = m.tracks[i];
+    w.u32(t.id);
+    w.u8(static_cast<uint8_t>(t.state));
+    w.f32(t.x);
+    w.f32(t.y);
+    w.f32(t.vx);
+    w.f32(t.vy);
+  }
+}
+
 bool finite4(float a, float b, float c, float d) {
   return std::isfinite(a) && std::isfinite(b) && std::isfinite(c) && std::isfinite(d);
 }
@@ -155,7 +175,7 @@ Expected<ControlMessage> read_hello(ByteReader& r) {
   // returned with the rest unread, so the server can answer with a Reject naming both versions.
   if (m.version != kProtocolVersion) return ControlMessage(std::move(m));
   const uint8_t role = r.u8();
-  bool bad = role > static_cast<uint8_t>(Role::Operator);
+  bool bad = role > static_cast<uint8_t>(Role::Vision);
   m.role = static_cast<Role>(role);
   m.name = get_str(r, kMaxNameBytes, bad);
   m.credentials = get_str(r, kMaxCredentialBytes, bad);
@@ -166,7 +186,7 @@ Expected<ControlMessage> read_welcome(ByteReader& r) {
   Welcome m;
   m.session_id = r.u32();
   const uint8_t role = r.u8();
-  bool bad = role > static_cast<uint8_t>(Role::Operator);
+  bool bad = role > static_cast<uint8_t>(Role::Vision);
   m.role = static_cast<Role>(role);
   m.tick_rate = r.u16();
   m.snapshot_rate = r.u16();
@@ -232,7 +252,7 @@ Expected<ControlMessage> read_reject(ByteReader& r) {
 Expected<ControlMessage> read_event(ByteReader& r) {
   Event m;
   const uint8_t kind = r.u8();
-  bool bad = kind > static_cast<uint8_t>(EventKind::Notice);
+  bool bad = kind > static_cast<uint8_t>(EventKind::ExitFlow);
   m.kind = static_cast<EventKind>(kind);
   m.tick = r.u32();
   m.agent_id = r.u32();
@@ -245,12 +265,14 @@ Expected<ControlMessage> read_operator_command(ByteReader& r) {
   OperatorCommand m;
   m.request_id = r.u32();
   const uint8_t op = r.u8();
-  bool bad = op > static_cast<uint8_t>(OperatorOp::KickClient);
+  bool bad = op > static_cast<uint8_t>(OperatorOp::MoveZone);
   m.op = static_cast<OperatorOp>(op);
   m.arg = r.i32();
   m.x = r.f32();
   m.y = r.f32();
-  bad = bad || !std::isfinite(m.x) || !std::isfinite(m.y);
+  m.radius = r.f32();
+  m.value = r.f32();
+  bad = bad || !finite4(m.x, m.y, m.radius, m.value);
   m.text = get_str(r, kMaxTextBytes, bad);
   return finish(r, bad, std::move(m));
 }
@@ -298,6 +320,33 @@ Expected<ControlMessage> read_bye(ByteReader& r) {
   return finish(r, bad, std::move(m));
 }
 
+Expected<ControlMessage> read_track_set(ByteReader& r) {
+  constexpr size_t kTrackBytes = 21;  // id u32, state u8, x y vx vy f32
+  TrackSet m;
+  bool bad = false;
+  m.camera = get_str(r, kMaxNameBytes, bad);
+  m.sequence = r.u32();
+  m.capture_unix_us = r.u64();
+  const uint16_t n = r.u16();
+  if (r.failed()) return Drop::Truncated;
+  if (n > kMaxTracks) return Drop::BadValue;
+  // The count is checked against the bytes left before anything is allocated for it.
+  if (r.remaining() < size_t{n} * kTrackBytes) return Drop::Truncated;
+  m.tracks.resize(n);
+  for (TrackInfo& t : m.tracks) {
+    t.id = r.u32();
+    const uint8_t state = r.u8();
+    bad = bad || state > static_cast<uint8_t>(TrackState::Lost);
+    t.state = static_cast<TrackState>(state);
+    t.x = r.f32();
+    t.y = r.f32();
+    t.vx = r.f32();
+    t.vy = r.f32();
+    bad = bad || !finite4(t.x, t.y, t.vx, t.vy);
+  }
+  return finish(r, bad, std::move(m));
+}
+
 }  // namespace
 
 std::vector<uint8_t> encode_frame(const ControlMessage& message) {
@@ -335,6 +384,8 @@ Expected<ControlMessage> decode_message(std::span<const uint8_t> type_and_body) 
       return read_server_stats(r);
     case type_of<Bye>():
       return read_bye(r);
+    case type_of<TrackSet>():
+      return read_track_set(r);
     default:
       return Drop::BadType;
   }

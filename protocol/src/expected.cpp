@@ -10,7 +10,7 @@ namespace {
 constexpr std::array<std::string_view, kDropCount> kNames = {
     "truncated",       "oversized",   "bad_type",      "bad_value",     "bad_version",
     "bad_mac",         "bad_token",   "expired_token", "wrong_address", "replayed",
-    "unknown_session", "no_baseline", "not_allowed",
+    "unknown_session", "no_baseline", "not_allowed",   "not_vision",
 };
 }  // namespace
 

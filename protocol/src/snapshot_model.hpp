@@ -18,7 +18,7 @@ inline constexpr size_t kPartHeaderBytes = 26;
 // Items (adds and baseline agents) per part. Bounds the decoder's work and memory for a part
 // whose body claims more agents than it could plausibly hold.
 inline constexpr size_t kMaxItemsPerPart = 65535;
-inline constexpr uint8_t kKnownFlags = kFlagLeader | kFlagPlayer | kFlagHeadingFree;
+inline constexpr uint8_t kKnownFlags = kFlagLeader | kFlagPlayer | kFlagHeadingFree | kFlagGhost;
 inline constexpr uint8_t kMaxWireKind = static_cast<uint8_t>(WireKind::Remote);
 
 // Largest quantized coordinate for an axis from lo to hi (m): its extent in cm, rounded.

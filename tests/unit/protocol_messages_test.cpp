@@ -3,6 +3,7 @@
 
 #include <gtest/gtest.h>
 
+#include <limits>
 #include <random>
 
 #include "throng/protocol/bytes.hpp"
@@ -92,6 +93,19 @@ TEST(ControlFrames, EveryMessageRoundTrips) {
   EXPECT_EQ(c.arg, 40);
   EXPECT_EQ(c.x, 1.5f);
   EXPECT_EQ(c.y, -2.25f);
+  OperatorCommand zone{6, OperatorOp::MoveZone, 0, 3.5f, 4.25f, "fountain"};
+  zone.radius = 2.5f;
+  zone.value = -0.75f;
+  auto z = round_trip(zone);
+  EXPECT_EQ(z.op, OperatorOp::MoveZone);
+  EXPECT_EQ(z.radius, 2.5f);
+  EXPECT_EQ(z.value, -0.75f);
+  EXPECT_EQ(z.text, "fountain");
+
+  TrackSet t{"cam-a", 17, 1'700'000'000'123'456ull, {}};
+  t.tracks = {{3, TrackState::Confirmed, 1.5f, 2.5f, 0.25f, -1.0f},
+              {9, TrackState::Lost, -4.0f, 0.0f, 0.0f, 0.0f}};
+  EXPECT_EQ(round_trip(t), t);
 
   auto o = round_trip(OperatorResult{5, true, "spawned 40"});
   EXPECT_TRUE(o.ok);
@@ -171,14 +185,16 @@ TEST(ControlFrames, BadFramesAreSkippedAndTheNextOneIsRead) {
 }
 
 TEST(ControlFrames, EveryTruncationOfEveryMessageIsRefused) {
-  const std::vector<ControlMessage> all = {Hello{kProtocolVersion, Role::Player, "bob", ""},
-                                           sample_welcome(),
-                                           Reject{RejectCode::ServerFull, "full"},
-                                           Event{EventKind::ModeChange, 1, 2, 3, "m"},
-                                           OperatorCommand{1, OperatorOp::Pause, 0, 0, 0, ""},
-                                           OperatorResult{1, false, "no"},
-                                           ServerStats{},
-                                           Bye{}};
+  const std::vector<ControlMessage> all = {
+      Hello{kProtocolVersion, Role::Player, "bob", ""},
+      sample_welcome(),
+      Reject{RejectCode::ServerFull, "full"},
+      Event{EventKind::ModeChange, 1, 2, 3, "m"},
+      OperatorCommand{1, OperatorOp::Pause, 0, 0, 0, ""},
+      OperatorResult{1, false, "no"},
+      ServerStats{},
+      Bye{},
+      TrackSet{"c", 1, 2, {{1, TrackState::Tentative, 1, 2, 3, 4}}}};
   for (const auto& m : all) {
     const auto f = encode_frame(m);
     const std::span<const uint8_t> body(f.data() + 4, f.size() - 4);
@@ -199,25 +215,103 @@ TEST(ControlFrames, OutOfRangeFieldsAreBadValues) {
     f[4 + 1 + offset] = v;
     return decode_message(std::span(f).subspan(4));
   };
-  EXPECT_EQ(set_byte(Hello{}, 2, 3).error(), Drop::BadValue);            // role 3
-  EXPECT_EQ(set_byte(Reject{}, 0, 9).error(), Drop::BadValue);           // code 9
-  EXPECT_EQ(set_byte(Event{}, 0, 8).error(), Drop::BadValue);            // kind 8
-  EXPECT_EQ(set_byte(Bye{}, 0, 5).error(), Drop::BadValue);              // reason 5
-  EXPECT_EQ(set_byte(OperatorResult{}, 4, 2).error(), Drop::BadValue);   // bool 2
-  EXPECT_EQ(set_byte(OperatorCommand{}, 4, 6).error(), Drop::BadValue);  // op 6
-  EXPECT_EQ(set_byte(sample_welcome(), 11, 2).error(), Drop::BadValue);  // encrypted 2
+  EXPECT_EQ(set_byte(Hello{}, 2, 4).error(), Drop::BadValue);             // role 4
+  EXPECT_TRUE(set_byte(Hello{}, 2, 3).has_value());                       // role 3: vision
+  EXPECT_EQ(set_byte(Reject{}, 0, 9).error(), Drop::BadValue);            // code 9
+  EXPECT_EQ(set_byte(Event{}, 0, 12).error(), Drop::BadValue);            // kind 12
+  EXPECT_TRUE(set_byte(Event{}, 0, 11).has_value());                      // kind 11: ExitFlow
+  EXPECT_EQ(set_byte(Bye{}, 0, 5).error(), Drop::BadValue);               // reason 5
+  EXPECT_EQ(set_byte(OperatorResult{}, 4, 2).error(), Drop::BadValue);    // bool 2
+  EXPECT_EQ(set_byte(OperatorCommand{}, 4, 10).error(), Drop::BadValue);  // op 10
+  EXPECT_TRUE(set_byte(OperatorCommand{}, 4, 9).has_value());             // op 9: MoveZone
+  EXPECT_EQ(set_byte(sample_welcome(), 11, 2).error(), Drop::BadValue);   // encrypted 2
   EXPECT_EQ(set_byte(Bye{ByeReason::Normal, "ab"}, 3, 0xFF).error(), Drop::BadValue);  // UTF-8
   OperatorCommand nan_cmd;
   nan_cmd.x = std::numeric_limits<float>::quiet_NaN();
   const auto nan_frame = encode_frame(nan_cmd);
   EXPECT_EQ(decode_message(std::span(nan_frame).subspan(4)).error(), Drop::BadValue);
+  OperatorCommand inf_radius;
+  inf_radius.radius = std::numeric_limits<float>::infinity();
+  const auto inf_frame = encode_frame(inf_radius);
+  EXPECT_EQ(decode_message(std::span(inf_frame).subspan(4)).error(), Drop::BadValue);
+}
+
+// TrackSet body: camera str (2 + n), sequence u32, capture u64, count u16, then 21 bytes per
+// track: id u32, state u8, x y vx vy f32.
+TEST(ControlFrames, BadTrackSetsAreRefused) {
+  const TrackSet one{"", 1, 2, {{7, TrackState::Confirmed, 1, 2, 3, 4}}};
+  const size_t track0 = 2 + 4 + 8 + 2;
+  auto f = encode_frame(one);
+  f[4 + 1 + track0 + 4] = 3;  // state 3
+  EXPECT_EQ(decode_message(std::span(f).subspan(4)).error(), Drop::BadValue);
+  for (size_t field = 0; field < 4; ++field) {
+    TrackSet bad = one;
+    float* const fs[] = {&bad.tracks[0].x, &bad.tracks[0].y, &bad.tracks[0].vx, &bad.tracks[0].vy};
+    *fs[field] = field % 2 == 0 ? std::numeric_limits<float>::quiet_NaN()
+                                : -std::numeric_limits<float>::infinity();
+    const auto bf = encode_frame(bad);
+    EXPECT_EQ(decode_message(std::span(bf).subspan(4)).error(), Drop::BadValue) << field;
+  }
+  // A count above kMaxTracks is a bad value even when the bytes are there; a count beyond
+  // the bytes is truncated before anything is allocated.
+  TrackSet full{"", 0, 0, std::vector<TrackInfo>(kMaxTracks)};
+  auto ff = encode_frame(full);
+  const size_t count_at = 4 + 1 + 2 + 4 + 8;
+  EXPECT_TRUE(decode_message(std::span(ff).subspan(4)).has_value());
+  ff[count_at] = static_cast<uint8_t>((kMaxTracks + 1) & 0xFF);
+  ff[count_at + 1] = static_cast<uint8_t>((kMaxTracks + 1) >> 8);
+  EXPECT_EQ(decode_message(std::span(ff).subspan(4)).error(), Drop::BadValue);
+  auto short_frame = encode_frame(one);
+  short_frame[count_at] = 2;
+  EXPECT_EQ(decode_message(std::span(short_frame).subspan(4)).error(), Drop::Truncated);
+  // The encoder cuts to kMaxTracks rather than writing a frame its decoder refuses.
+  TrackSet over{"", 0, 0, std::vector<TrackInfo>(kMaxTracks + 5)};
+  EXPECT_EQ(round_trip(over).tracks.size(), kMaxTracks);
+}
+
+// Property: random TrackSets and OperatorCommands (every op, finite floats of any magnitude,
+// any id and state) come back exactly.
+TEST(ControlFrames, RandomTrackSetsAndCommandsRoundTrip) {
+  std::mt19937 g(6);
+  auto u32 = [&] { return static_cast<uint32_t>(g()); };
+  auto f32 = [&] {
+    std::uniform_real_distribution<float> d(-1e6f, 1e6f);
+    return g() % 8 == 0 ? 0.0f : d(g);
+  };
+  for (int round = 0; round < 200; ++round) {
+    TrackSet t;
+    t.camera = std::string(g() % (kMaxNameBytes + 1), static_cast<char>('a' + g() % 26));
+    t.sequence = u32();
+    t.capture_unix_us = (uint64_t{u32()} << 32) | u32();
+    t.tracks.resize(g() % 40);
+    for (TrackInfo& k : t.tracks) {
+      k = {u32(), static_cast<TrackState>(g() % 3), f32(), f32(), f32(), f32()};
+    }
+    ASSERT_EQ(round_trip(t), t) << round;
+    OperatorCommand c{u32(), static_cast<OperatorOp>(g() % 10), static_cast<int32_t>(u32()), f32(),
+                      f32(), std::string(g() % 20, 'z')};
+    c.radius = f32();
+    c.value = f32();
+    const OperatorCommand c2 = round_trip(c);
+    EXPECT_EQ(c2.request_id, c.request_id);
+    EXPECT_EQ(c2.op, c.op);
+    EXPECT_EQ(c2.arg, c.arg);
+    EXPECT_EQ(c2.x, c.x);
+    EXPECT_EQ(c2.y, c.y);
+    EXPECT_EQ(c2.radius, c.radius);
+    EXPECT_EQ(c2.value, c.value);
+    EXPECT_EQ(c2.text, c.text);
+  }
 }
 
 TEST(ControlFrames, HelloOfAnotherVersionStillYieldsItsVersion) {
-  std::vector<uint8_t> body = {1, 0x02, 0x00, 0xDE, 0xAD};  // version 2, unknown layout after
-  auto m = decode_message(body);
-  ASSERT_TRUE(m.has_value());
-  EXPECT_EQ(std::get<Hello>(*m).version, 2);
+  // Version 1 (and a made-up 9): the rest is not read, whatever its layout.
+  for (const uint8_t v : {uint8_t{1}, uint8_t{9}}) {
+    std::vector<uint8_t> body = {1, v, 0x00, 0xDE, 0xAD};
+    auto m = decode_message(body);
+    ASSERT_TRUE(m.has_value());
+    EXPECT_EQ(std::get<Hello>(*m).version, v);
+  }
 }
 
 TEST(ControlFrames, LongAndInvalidStringsAreCutAndCleanedByTheEncoder) {

@@ -49,7 +49,7 @@ AgentState random_agent(Rng& r, uint32_t id, const Quantization& q) {
   a.vy = static_cast<int16_t>(r.chance(0.1) ? 0 : r.uniform(-vmax, vmax));
   a.kind = static_cast<uint8_t>(r.uniform(0, 2));
   a.team = static_cast<uint8_t>(r.chance(0.5) ? 0 : r.uniform(1, 255));
-  a.flags = static_cast<uint8_t>(r.uniform(0, 7));
+  a.flags = static_cast<uint8_t>(r.uniform(0, 15));  // every flag, ghost included
   if ((a.flags & kFlagHeadingFree) == 0 && (a.vx != 0 || a.vy != 0) && r.chance(0.9)) {
     a.heading = heading_of(a.vx, a.vy);
   } else {
@@ -160,7 +160,7 @@ AgentState legal_ref(AgentState a, const Quantization& q) {
   a.y = std::min(a.y, my);
   a.heading &= kHeadingSteps - 1;
   if (a.kind > 2) a.kind = 0;
-  a.flags &= kFlagLeader | kFlagPlayer | kFlagHeadingFree;
+  a.flags &= kFlagLeader | kFlagPlayer | kFlagHeadingFree | kFlagGhost;
   a.reserved = 0;
   return a;
 }

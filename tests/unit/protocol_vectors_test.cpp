@@ -8,6 +8,7 @@
 
 #include <algorithm>
 #include <cstdlib>
+#include <cstring>
 #include <random>
 #include <string>
 
@@ -35,11 +36,11 @@ uint64_t le(const std::vector<uint8_t>& b, size_t at, int bytes) {
 }
 
 // SPEC.md §9.1
-constexpr std::string_view kHello = "0b000000010100010300616e6e0000";
+constexpr std::string_view kHello = "0b000000010200010300616e6e0000";
 // SPEC.md §9.2
 constexpr std::string_view kReject =
-    "3a0000000300360070726f746f636f6c2076657273696f6e2032206e6f7420737570706f727465643b2074686973"
-    "2073657276657220737065616b732031";
+    "3a0000000300360070726f746f636f6c2076657273696f6e2031206e6f7420737570706f727465643b2074686973"
+    "2073657276657220737065616b732032";
 // SPEC.md §9.3
 constexpr std::string_view kUpdate =
     "0507000000010000000000000003050003000000640038ff01ed80f1b4e8c547662a8124fd606da131";
@@ -51,6 +52,12 @@ constexpr std::string_view kFull =
 constexpr std::string_view kDelta =
     "660000006400000035c21e18240a0600000100000000ffffffff06637ac25c05a2e2000000";
 constexpr std::string_view kEmpty = "07000000ffffffff0000000000000000000100000000ffffffff00000000";
+// SPEC.md §9.8
+constexpr std::string_view kTrackSet =
+    "2900000009030063616d0300000000401e18240a0600010007000000010000c03f000000400000003f000080be";
+// SPEC.md §9.9
+constexpr std::string_view kDespawnArea =
+    "1c0000000501000000070000000000000040000040400000c03f000000000000";
 
 const Quantization kQ{0, 0, 10, 10, 60};
 
@@ -283,10 +290,10 @@ std::vector<AgentState> spec_decode(const std::vector<uint8_t>& body, const View
 
 TEST(Vectors, HelloFrame) {
   const auto bytes = from_hex(kHello);
-  EXPECT_EQ(encode_frame(Hello{1, Role::Player, "ann", ""}), bytes);
+  EXPECT_EQ(encode_frame(Hello{2, Role::Player, "ann", ""}), bytes);
   EXPECT_EQ(le(bytes, 0, 4), bytes.size() - 4);  // length of type + body
   EXPECT_EQ(bytes[4], 1);                        // type Hello
-  EXPECT_EQ(le(bytes, 5, 2), 1u);                // version
+  EXPECT_EQ(le(bytes, 5, 2), 2u);                // version
   EXPECT_EQ(bytes[7], 1);                        // role player
   EXPECT_EQ(le(bytes, 8, 2), 3u);                // name length
   EXPECT_EQ(std::string(bytes.begin() + 10, bytes.begin() + 13), "ann");
@@ -294,13 +301,61 @@ TEST(Vectors, HelloFrame) {
 }
 
 TEST(Vectors, RejectFrame) {
-  const std::string text = "protocol version 2 not supported; this server speaks 1";
+  const std::string text = "protocol version 1 not supported; this server speaks 2";
   const auto bytes = from_hex(kReject);
   EXPECT_EQ(encode_frame(Reject{RejectCode::VersionMismatch, text}), bytes);
   EXPECT_EQ(bytes[4], 3);  // type Reject
   EXPECT_EQ(bytes[5], 0);  // code VersionMismatch
   EXPECT_EQ(le(bytes, 6, 2), text.size());
   EXPECT_EQ(std::string(bytes.begin() + 8, bytes.end()), text);
+}
+
+float f32_at(const std::vector<uint8_t>& b, size_t at) {
+  const auto bits = static_cast<uint32_t>(le(b, at, 4));
+  float f = 0;
+  std::memcpy(&f, &bits, sizeof f);
+  return f;
+}
+
+TEST(Vectors, TrackSetFrame) {
+  const auto bytes = from_hex(kTrackSet);
+  const TrackSet t{
+      "cam", 3, 1700000000000000ull, {{7, TrackState::Confirmed, 1.5f, 2, 0.5f, -0.25f}}};
+  EXPECT_EQ(encode_frame(t), bytes);
+  EXPECT_EQ(le(bytes, 0, 4), bytes.size() - 4);
+  EXPECT_EQ(bytes[4], 9);          // type TrackSet
+  EXPECT_EQ(le(bytes, 5, 2), 3u);  // camera length
+  EXPECT_EQ(std::string(bytes.begin() + 7, bytes.begin() + 10), "cam");
+  EXPECT_EQ(le(bytes, 10, 4), 3u);                   // sequence
+  EXPECT_EQ(le(bytes, 14, 8), 1700000000000000ull);  // capture time
+  EXPECT_EQ(le(bytes, 22, 2), 1u);                   // count
+  EXPECT_EQ(le(bytes, 24, 4), 7u);                   // id
+  EXPECT_EQ(bytes[28], 1);                           // confirmed
+  EXPECT_EQ(f32_at(bytes, 29), 1.5f);
+  EXPECT_EQ(f32_at(bytes, 33), 2.0f);
+  EXPECT_EQ(f32_at(bytes, 37), 0.5f);
+  EXPECT_EQ(f32_at(bytes, 41), -0.25f);
+  EXPECT_EQ(bytes.size(), 45u);
+  const auto back = decode_message(std::span(bytes).subspan(4));
+  ASSERT_TRUE(back.has_value());
+  EXPECT_EQ(std::get<TrackSet>(*back), t);
+}
+
+TEST(Vectors, OperatorCommandFrame) {
+  const auto bytes = from_hex(kDespawnArea);
+  OperatorCommand c{1, OperatorOp::DespawnArea, 0, 2, 3, ""};
+  c.radius = 1.5f;
+  EXPECT_EQ(encode_frame(c), bytes);
+  EXPECT_EQ(bytes[4], 5);           // type OperatorCommand
+  EXPECT_EQ(le(bytes, 5, 4), 1u);   // request id
+  EXPECT_EQ(bytes[9], 7);           // op DespawnArea
+  EXPECT_EQ(le(bytes, 10, 4), 0u);  // arg
+  EXPECT_EQ(f32_at(bytes, 14), 2.0f);
+  EXPECT_EQ(f32_at(bytes, 18), 3.0f);
+  EXPECT_EQ(f32_at(bytes, 22), 1.5f);  // radius
+  EXPECT_EQ(f32_at(bytes, 26), 0.0f);  // value
+  EXPECT_EQ(le(bytes, 30, 2), 0u);     // text: empty
+  EXPECT_EQ(bytes.size(), 32u);
 }
 
 TEST(Vectors, ClientUpdateDatagram) {
@@ -402,8 +457,10 @@ TEST(Vectors, SpecReaderAgreesWithTheCodecOnRandomParts) {
         a.vy = static_cast<int16_t>(u(-80, 80));
       }
       a.flags = static_cast<uint8_t>(u(0, 5) == 0 ? kFlagHeadingFree : 0);
-      a.heading =
-          (a.vx || a.vy) && !a.flags ? heading_of(a.vx, a.vy) : static_cast<uint16_t>(u(0, 1023));
+      if (u(0, 4) == 0) a.flags |= kFlagGhost;  // flags up to 15 (SPEC.md §5.8 ATTRS)
+      a.heading = (a.vx || a.vy) && !(a.flags & kFlagHeadingFree)
+                      ? heading_of(a.vx, a.vy)
+                      : static_cast<uint16_t>(u(0, 1023));
       a.kind = static_cast<uint8_t>(u(0, 2));
       a.team = static_cast<uint8_t>(u(0, 3));
       base.agents.push_back(a);

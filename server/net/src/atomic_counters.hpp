@@ -13,6 +13,8 @@ namespace throng::net::detail {
 
 struct AtomicCounters {
   std::atomic<uint32_t> clients{0}, streaming{0};
+  std::array<std::atomic<uint32_t>, 4> clients_by_role{};
+  std::atomic<uint64_t> track_sets{0}, track_sets_coalesced{0};
   std::atomic<uint64_t> datagrams_in{0}, datagrams_out{0}, bytes_in{0}, bytes_out{0};
   std::atomic<uint64_t> send_drops{0}, slow_disconnects{0};
   std::atomic<uint64_t> encodes{0}, encode_cache_hits{0}, full_snapshots{0};
@@ -34,6 +36,10 @@ struct AtomicCounters {
     Counters c;
     c.clients = clients.load(r);
     c.streaming = streaming.load(r);
+    for (size_t i = 0; i < clients_by_role.size(); ++i)
+      c.clients_by_role[i] = clients_by_role[i].load(r);
+    c.track_sets = track_sets.load(r);
+    c.track_sets_coalesced = track_sets_coalesced.load(r);
     c.datagrams_in = datagrams_in.load(r);
     c.datagrams_out = datagrams_out.load(r);
     c.bytes_in = bytes_in.load(r);

@@ -19,4 +19,10 @@ inline uint64_t unix_ms_now() {
                                    .count());
 }
 
+inline uint64_t unix_us_now() {
+  return static_cast<uint64_t>(std::chrono::duration_cast<std::chrono::microseconds>(
+                                   std::chrono::system_clock::now().time_since_epoch())
+                                   .count());
+}
+
 }  // namespace throng::net::detail

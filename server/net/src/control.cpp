@@ -1,5 +1,6 @@
-// The TCP control channel on the server: Hello → Welcome or Reject, operator commands, Bye,
-// and what a connection reports about itself (bad frames, a full queue, its end).
+// The TCP control channel on the server: Hello → Welcome or Reject, operator commands, track
+// sets from vision processes, Bye, and what a connection reports about itself (bad frames, a
+// full queue, its end).
 
 #include <string>
 #include <type_traits>
@@ -34,6 +35,8 @@ void Server::Impl::on_message(const std::shared_ptr<Connection>& c, protocol::Co
         using T = std::decay_t<decltype(msg)>;
         if constexpr (std::is_same_v<T, protocol::OperatorCommand>) {
           on_operator_command(s, msg);
+        } else if constexpr (std::is_same_v<T, protocol::TrackSet>) {
+          on_track_set(s, std::move(msg));
         } else if constexpr (std::is_same_v<T, protocol::Bye>) {
           const uint32_t id = s.id;
           c->session = 0;
@@ -71,14 +74,14 @@ void Server::Impl::reject(const std::shared_ptr<Connection>& c, protocol::Reject
   c->close_after_flush();
 }
 
-bool Server::Impl::operator_secret_ok(const std::string& given) const {
-  if (config.operator_secret.empty()) return false;
+bool Server::Impl::secret_ok(const std::string& secret, const std::string& given) const {
+  if (secret.empty()) return false;
   // Compare keyed hashes of both, in constant time: neither the contents nor the length of
   // the secret leak through timing.
   const auto bytes = [](const std::string& s) {
     return std::span<const uint8_t>(reinterpret_cast<const uint8_t*>(s.data()), s.size());
   };
-  const protocol::Mac want = protocol::packet_mac(compare_key, bytes(config.operator_secret));
+  const protocol::Mac want = protocol::packet_mac(compare_key, bytes(secret));
   const protocol::Mac got = protocol::packet_mac(compare_key, bytes(given));
   return protocol::mac_equal(want, got);
 }
@@ -109,11 +112,20 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
            "server full: " + std::to_string(config.max_clients) + " clients");
     return;
   }
-  if (hello.role == protocol::Role::Operator && !operator_secret_ok(hello.credentials)) {
+  if (hello.role == protocol::Role::Operator &&
+      !secret_ok(config.operator_secret, hello.credentials)) {
     drop(Drop::NotAllowed);
     reject(c, protocol::RejectCode::BadCredentials,
            config.operator_secret.empty() ? "this server accepts no operators"
                                           : "operator credentials refused");
+    return;
+  }
+  if (hello.role == protocol::Role::Vision && !secret_ok(config.vision_secret, hello.credentials)) {
+    drop(Drop::NotAllowed);
+    reject(c, protocol::RejectCode::BadCredentials,
+           config.vision_secret.empty()
+               ? "this server accepts no vision processes (start it with a vision secret)"
+               : "vision credentials refused");
     return;
   }
 
@@ -147,8 +159,30 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
   c->session = id;
   sessions.emplace(id, std::move(s));
   counters.clients.fetch_add(1);
+  counters.clients_by_role[static_cast<size_t>(hello.role)].fetch_add(1);
   if (!c->send(w)) return;  // queue too small for the Welcome: the connection is gone
   if (hello.role == protocol::Role::Player) push_command(PlayerJoined{id, hello.name});
+}
+
+void Server::Impl::on_track_set(detail::Session& s, protocol::TrackSet tracks) {
+  if (s.role != protocol::Role::Vision) return drop(Drop::NotVision);
+  detail::AtomicCounters::add(counters.track_sets);
+  TracksReceived got{s.id, std::move(tracks), detail::unix_us_now()};
+  const std::lock_guard lock(command_mutex);
+  // The simulation wants the newest set of each camera; older ones it has not taken are
+  // replaced, which also bounds what a fast sender can queue.
+  for (TracksReceived& p : pending_tracks) {
+    if (p.session == got.session && p.tracks.camera == got.tracks.camera) {
+      p = std::move(got);
+      detail::AtomicCounters::add(counters.track_sets_coalesced);
+      return;
+    }
+  }
+  if (pending_tracks.size() >= config.max_pending_track_sets) {
+    detail::AtomicCounters::add(counters.track_sets_coalesced);
+    return;
+  }
+  pending_tracks.push_back(std::move(got));
 }
 
 void Server::Impl::on_operator_command(detail::Session& s, const protocol::OperatorCommand& cmd) {

@@ -183,6 +183,9 @@ void Server::Impl::housekeeping() {
     }
     std::vector<uint32_t> timed_out_handshake, timed_out_udp;
     for (const auto& [id, s] : sessions) {
+      // A vision process only talks TCP: it has no handshake to finish and no UDP to time
+      // out; its session lasts as long as its connection.
+      if (s->role == protocol::Role::Vision) continue;
       if (s->state != detail::UdpState::Streaming) {
         if (detail::seconds_between(s->welcomed, now) > config.handshake_timeout_s) {
           timed_out_handshake.push_back(id);
@@ -284,6 +287,7 @@ void Server::Impl::remove_session(uint32_t id) {
   const detail::Session& s = *it->second;
   if (s.state == detail::UdpState::Streaming) counters.streaming.fetch_sub(1);
   counters.clients.fetch_sub(1);
+  counters.clients_by_role[static_cast<size_t>(s.role)].fetch_sub(1);
   if (s.role == protocol::Role::Player) push_command(PlayerLeft{id});
   {
     const std::lock_guard lock(command_mutex);
@@ -370,10 +374,12 @@ std::vector<Command> Server::take_commands() {
   std::vector<Command> out;
   const std::lock_guard lock(m.command_mutex);
   out.swap(m.commands);
-  out.reserve(out.size() + m.pending_inputs.size());
+  out.reserve(out.size() + m.pending_inputs.size() + m.pending_tracks.size());
   for (const auto& [session, input] : m.pending_inputs)
     out.emplace_back(PlayerInput{session, input});
   m.pending_inputs.clear();
+  for (TracksReceived& t : m.pending_tracks) out.emplace_back(std::move(t));
+  m.pending_tracks.clear();
   return out;
 }
 

@@ -60,7 +60,8 @@ struct Server::Impl final : detail::ConnectionOwner {
   void reject(const std::shared_ptr<detail::Connection>& c, protocol::RejectCode code,
               std::string reason);
   void on_operator_command(detail::Session& s, const protocol::OperatorCommand& cmd);
-  [[nodiscard]] bool operator_secret_ok(const std::string& given) const;
+  [[nodiscard]] bool secret_ok(const std::string& secret, const std::string& given) const;
+  void on_track_set(detail::Session& s, protocol::TrackSet tracks);
   uint32_t new_session_id();
   void push_command(Command command);
 
@@ -144,6 +145,8 @@ struct Server::Impl final : detail::ConnectionOwner {
   std::mutex command_mutex;
   std::vector<Command> commands;
   std::unordered_map<uint32_t, protocol::ClientInput> pending_inputs;  // newest per session
+  // Newest TrackSet per (session, camera) not yet taken, in arrival order of their first set.
+  std::vector<TracksReceived> pending_tracks;
 };
 
 }  // namespace throng::net

@@ -131,6 +131,8 @@ void Server::Impl::on_connect_request(std::span<const uint8_t> data,
   const auto it = sessions.find(h.session_id);
   if (it == sessions.end()) return drop(Drop::UnknownSession);  // its TCP connection ended
   detail::Session& s = *it->second;
+  // A vision process never streams: its token opens no UDP session (and so no snapshots).
+  if (s.role == protocol::Role::Vision) return drop(Drop::NotAllowed);
   if (!s.replay.accept(h.packet)) return drop(Drop::Replayed);
   const auto now = Clock::now();
   s.last_udp = now;

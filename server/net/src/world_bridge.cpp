@@ -151,6 +151,7 @@ void WorldBridge::apply(std::vector<Command> commands, Server& server) {
                    [&](const OperatorRequest& c) {
                      server.send_operator_result(c.session, operate(c.command, server));
                    },
+                   [&](const TracksReceived&) {},
                },
                command);
   }
@@ -272,6 +273,11 @@ protocol::OperatorResult WorldBridge::operate(const protocol::OperatorCommand& c
     }
     case protocol::OperatorOp::KickClient:
       return done(false, "kicking is the network layer's job");  // Server handles it
+    case protocol::OperatorOp::Reset:
+    case protocol::OperatorOp::DespawnArea:
+    case protocol::OperatorOp::SetForceParam:
+    case protocol::OperatorOp::MoveZone:
+      return done(false, "operator command not supported yet");  // protocol v2: lead routes
   }
   return done(false, "unknown operator command");
 }

@@ -17,16 +17,17 @@
 
 namespace throng::protocol {
 
-inline constexpr size_t kTokenBytes = 76;       // ConnectToken, opaque to clients (crypto.hpp)
+inline constexpr size_t kTokenBytes = 76;  // ConnectToken, opaque to clients (crypto.hpp)
 inline constexpr size_t kSessionKeyBytes = 32;
 
-enum class Role : uint8_t { Spectator = 0, Player = 1, Operator = 2 };
+// Vision: a vision process (throng-vision) that sends TrackSets; it never streams UDP.
+enum class Role : uint8_t { Spectator = 0, Player = 1, Operator = 2, Vision = 3 };
 
 struct Hello {  // client → server, first frame
   uint16_t version = kProtocolVersion;
   Role role = Role::Spectator;
   std::string name;         // ≤ kMaxNameBytes, shown to operators
-  std::string credentials;  // operator's shared secret; empty for other roles
+  std::string credentials;  // operator's or vision process's shared secret; else empty
 };
 
 struct WallInfo {
@@ -85,22 +86,30 @@ enum class EventKind : uint8_t {
   ModeChange = 5,
   LeaderAssigned = 6,  // agent_id is the player's own leader
   Notice = 7,          // text only
+  RoundStarted = 8,
+  RoundEnded = 9,  // value: winning team (0: none); text says who
+  Ghost = 10,      // agent_id became a ghost (a tracked person the cameras lost for now)
+  ExitFlow = 11,   // value: agents through the exit so far; text: the exit's name
 };
 struct Event {  // server → client, reliable
   EventKind kind = EventKind::Notice;
   uint32_t tick = 0;
   uint32_t agent_id = 0;
-  int32_t value = 0;  // team for Score, mode for ModeChange
+  int32_t value = 0;  // team for Score, mode for ModeChange, see EventKind
   std::string text;
 };
 
 enum class OperatorOp : uint8_t {
   Pause = 0,
   Resume = 1,
-  SetMode = 2,      // arg: mode
-  SpawnAgents = 3,  // arg: count, at (x, y)
-  DespawnAgent = 4, // arg: wire id
-  KickClient = 5,   // arg: session id
+  SetMode = 2,        // text: mode name ("installation", "herding", "evacuation"); else arg
+  SpawnAgents = 3,    // arg: count, at (x, y) within radius (0: a disc at about 2 agents/m²)
+  DespawnAgent = 4,   // arg: wire id
+  KickClient = 5,     // arg: session id
+  Reset = 6,          // rebuild the world from the scene
+  DespawnArea = 7,    // remove the virtual agents in the disc (x, y, radius)
+  SetForceParam = 8,  // text: parameter name as in the scene's "forces" section; value
+  MoveZone = 9,       // text: zone name; (x, y): its new centre
 };
 struct OperatorCommand {  // client (operator role) → server
   uint32_t request_id = 0;
@@ -108,6 +117,10 @@ struct OperatorCommand {  // client (operator role) → server
   int32_t arg = 0;
   float x = 0, y = 0;
   std::string text;
+  // On the wire after y (SPEC.md §3.6); last here so that older aggregate initialisers keep
+  // their meaning.
+  float radius = 0;
+  float value = 0;
 };
 struct OperatorResult {  // server → operator
   uint32_t request_id = 0;
@@ -126,14 +139,38 @@ struct ServerStats {  // server → every client, about once a second
   std::array<uint64_t, kDropCount> drops{};  // by Drop reason
 };
 
-enum class ByeReason : uint8_t { Normal = 0, Timeout = 1, Kicked = 2, ShuttingDown = 3, SlowReader = 4 };
+enum class ByeReason : uint8_t {
+  Normal = 0,
+  Timeout = 1,
+  Kicked = 2,
+  ShuttingDown = 3,
+  SlowReader = 4
+};
 struct Bye {
   ByeReason reason = ByeReason::Normal;
   std::string text;
 };
 
-using ControlMessage =
-    std::variant<Hello, Welcome, Reject, Event, OperatorCommand, OperatorResult, ServerStats, Bye>;
+// Tracks from a vision process (role Vision) → server, SPEC.md §3.10. Floor coordinates.
+enum class TrackState : uint8_t { Tentative = 0, Confirmed = 1, Lost = 2 };
+struct TrackInfo {
+  uint32_t id = 0;  // the camera's track id
+  TrackState state = TrackState::Tentative;
+  float x = 0, y = 0;    // m, finite
+  float vx = 0, vy = 0;  // m/s, finite
+  friend bool operator==(const TrackInfo&, const TrackInfo&) = default;
+};
+struct TrackSet {
+  std::string camera;             // ≤ kMaxNameBytes: which camera of the vision process
+  uint32_t sequence = 0;          // increasing per camera
+  uint64_t capture_unix_us = 0;   // when the frame was captured, µs since the Unix epoch
+  std::vector<TrackInfo> tracks;  // ≤ kMaxTracks
+  friend bool operator==(const TrackSet&, const TrackSet&) = default;
+};
+
+// The variant index + 1 is the wire type (SPEC.md §3.1): append, never reorder.
+using ControlMessage = std::variant<Hello, Welcome, Reject, Event, OperatorCommand, OperatorResult,
+                                    ServerStats, Bye, TrackSet>;
 
 // One complete frame: u32 length (LE, of what follows), u8 type, body.
 std::vector<uint8_t> encode_frame(const ControlMessage& message);

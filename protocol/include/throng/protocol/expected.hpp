@@ -12,19 +12,20 @@ namespace throng::protocol {
 // Why an incoming frame or datagram was ignored. Receivers keep one counter per reason; the
 // names (drop_name) appear in the status line and in ServerStats.
 enum class Drop : uint8_t {
-  Truncated = 0,       // shorter than its fields say
-  Oversized,           // longer than the protocol allows (datagram > 1200, frame > cap)
-  BadType,             // unknown message or packet type
-  BadValue,            // a field out of its range, trailing bytes, inconsistent counts
-  BadVersion,          // protocol version mismatch
-  BadMac,              // MAC or AEAD tag does not verify
-  BadToken,            // connect token forged or damaged
-  ExpiredToken,        // connect token past its expiry
-  WrongAddress,        // token issued to another client address
-  Replayed,            // sequence number already seen or older than the replay window
-  UnknownSession,      // no such session (or not yet past the handshake)
-  NoBaseline,          // delta against a baseline the receiver does not hold
-  NotAllowed,          // role may not send this (a spectator's input, a player's command)
+  Truncated = 0,   // shorter than its fields say
+  Oversized,       // longer than the protocol allows (datagram > 1200, frame > cap)
+  BadType,         // unknown message or packet type
+  BadValue,        // a field out of its range, trailing bytes, inconsistent counts
+  BadVersion,      // protocol version mismatch
+  BadMac,          // MAC or AEAD tag does not verify
+  BadToken,        // connect token forged or damaged
+  ExpiredToken,    // connect token past its expiry
+  WrongAddress,    // token issued to another client address
+  Replayed,        // sequence number already seen or older than the replay window
+  UnknownSession,  // no such session (or not yet past the handshake)
+  NoBaseline,      // delta against a baseline the receiver does not hold
+  NotAllowed,      // role may not send this (a spectator's input, a player's command)
+  NotVision,       // a TrackSet from a session that is not a vision process
   Count
 };
 
@@ -37,7 +38,7 @@ template <class T>
 class Expected {
 public:
   Expected(T value) : v_(std::in_place_index<0>, std::move(value)) {}  // NOLINT: implicit
-  Expected(Drop reason) : v_(std::in_place_index<1>, reason) {}       // NOLINT: implicit
+  Expected(Drop reason) : v_(std::in_place_index<1>, reason) {}        // NOLINT: implicit
 
   [[nodiscard]] bool has_value() const { return v_.index() == 0; }
   explicit operator bool() const { return has_value(); }

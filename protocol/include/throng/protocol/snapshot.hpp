@@ -35,6 +35,8 @@ enum class WireKind : uint8_t { Virtual = 0, Tracked = 1, Remote = 2 };
 inline constexpr uint8_t kFlagLeader = 1u << 0;       // leads a group
 inline constexpr uint8_t kFlagPlayer = 1u << 1;       // steered by a connected player
 inline constexpr uint8_t kFlagHeadingFree = 1u << 2;  // heading is its own, not the velocity's
+// A tracked person the cameras lost for now; the simulation carries it on.
+inline constexpr uint8_t kFlagGhost = 1u << 3;
 
 // One agent, quantized. 20 bytes (18 used, padded to 4-byte alignment), so a 10k-agent View
 // is 200 kB.

@@ -29,6 +29,10 @@ struct ServerConfig {
   uint32_t budget_bps = 2'000'000;  // per client, UDP payload bits per second
   bool encrypt = false;             // AEAD-seal server → client datagrams
   std::string operator_secret;      // empty: operators are refused
+  std::string vision_secret;        // empty: vision processes (Role::Vision) are refused
+  // Track sets received but not yet taken by the simulation, per (session, camera) the newest;
+  // beyond this many cameras at once further ones are dropped (counted).
+  uint32_t max_pending_track_sets = 64;
   double token_lifetime_s = 30.0;
   size_t tcp_queue_bytes = 1u << 20;  // per client; full → disconnect (slow reader)
   double udp_timeout_s = 10.0;        // no valid datagram for this long → session ends
@@ -60,11 +64,23 @@ struct OperatorRequest {
   uint32_t session = 0;
   protocol::OperatorCommand command;
 };
-using Command = std::variant<PlayerJoined, PlayerLeft, PlayerInput, OperatorRequest>;
+// A TrackSet from a vision process (Role::Vision). Newest per (session, camera): a set the
+// simulation has not taken yet is replaced by a newer one of the same camera.
+struct TracksReceived {
+  uint32_t session = 0;
+  protocol::TrackSet tracks;
+  uint64_t received_unix_us = 0;  // server wall clock when the frame arrived
+};
+using Command =
+    std::variant<PlayerJoined, PlayerLeft, PlayerInput, OperatorRequest, TracksReceived>;
 
 struct Counters {
   uint32_t clients = 0;    // sessions with a TCP connection
   uint32_t streaming = 0;  // sessions past the UDP handshake
+  // Sessions by role, indexed by protocol::Role: spectator, player, operator, vision.
+  std::array<uint32_t, 4> clients_by_role{};
+  uint64_t track_sets = 0;            // TrackSets accepted from vision sessions
+  uint64_t track_sets_coalesced = 0;  // replaced by a newer one (or over the cap) before taken
   uint64_t datagrams_in = 0, datagrams_out = 0, bytes_in = 0, bytes_out = 0;
   uint64_t send_drops = 0;        // UDP sends that would have blocked
   uint64_t slow_disconnects = 0;  // TCP clients dropped for a full queue
