@@ -11,6 +11,7 @@ add_library(throng_net
   src/server.cpp
   src/snapshots.cpp
   src/tick_stats.cpp
+  src/track_sender.cpp
   src/udp.cpp
   src/world_bridge.cpp
 )
