@@ -424,6 +424,40 @@ uint64_t cell_count(const Rect& r, double cell) {
   return n >= 1e18 ? uint64_t{1000000000000000000} : static_cast<uint64_t>(n);
 }
 
+// Every float member of ForceParams, by its C++ name (the two bools are read apart): the
+// scene's "forces" keys and the operator's SetForceParam names.
+struct ForceField {
+  std::string_view key;
+  float ForceParams::*member;
+  Range range;
+};
+constexpr double kPi = 3.14159265358979323846;
+constexpr std::array<ForceField, 19> kForceFields{{
+    {"tau", &ForceParams::tau, kPositive},
+    {"speed_cap_factor", &ForceParams::speed_cap_factor, kPositive},
+    {"A", &ForceParams::A, kNonNegative},
+    {"B", &ForceParams::B, kPositive},
+    {"k", &ForceParams::k, kNonNegative},
+    {"kappa", &ForceParams::kappa, kNonNegative},
+    {"mass", &ForceParams::mass, kPositive},
+    {"anisotropy", &ForceParams::anisotropy, closed(0, 1)},
+    {"cutoff", &ForceParams::cutoff, kPositive},
+    {"fix_epsilon", &ForceParams::fix_epsilon, kNonNegative},
+    {"fix_upsilon", &ForceParams::fix_upsilon, kNonNegative},
+    {"beta1", &ForceParams::beta1, kNonNegative},
+    {"beta2", &ForceParams::beta2, kNonNegative},
+    {"beta3", &ForceParams::beta3, kNonNegative},
+    {"group_d0", &ForceParams::group_d0, kNonNegative},
+    {"vision_half_angle", &ForceParams::vision_half_angle, left_open(0, kPi + 1e-6)},
+    {"follow_distance", &ForceParams::follow_distance, kNonNegative},
+    {"follow_lookahead", &ForceParams::follow_lookahead, kNonNegative},
+    {"max_acceleration", &ForceParams::max_acceleration, kPositive},
+}};
+// ForceParams is all floats and two bools (padded to a float's size): a member added to it
+// must be added to this table and to docs/scenes.md.
+static_assert(sizeof(ForceParams) == sizeof(float) * (kForceFields.size() + 1),
+              "ForceParams changed: update the forces table of the scene loader");
+
 // ---- The scene --------------------------------------------------------------------------------
 
 class Parser {
@@ -431,7 +465,7 @@ public:
   SceneDesc parse(const json& doc) {
     const Object root(doc, "",
                       {"name", "description", "bounds", "walls", "goals", "plans", "spawners",
-                       "crowd", "forces", "sim", "field_resolution", "cameras"});
+                       "crowd", "forces", "sim", "field_resolution", "cameras", "fusion", "game"});
     if (const json* j = root.find("name")) scene_.name = read_string(*j, root.path("name"));
     if (const json* j = root.find("description")) read_string(*j, root.path("description"));
     scene_.bounds = read_rect(root.required("bounds"), root.path("bounds"));
@@ -447,11 +481,176 @@ public:
       resolution_given_ = true;
     }
     if (const json* j = root.find("cameras")) parse_cameras(*j, root.path("cameras"));
+    if (const json* j = root.find("fusion")) parse_fusion(*j, root.path("fusion"));
+    if (const json* j = root.find("game")) parse_game(*j, root.path("game"));
     check_grids();
     return std::move(scene_);
   }
 
 private:
+  // ---- fusion and game (docs/game.md) ---------------------------------------------------------
+  void parse_fusion(const json& j, const std::string& path) {
+    sim::FusionDesc& f = scene_.fusion;
+    const Object o(j, path,
+                   {"max_extrapolation", "late", "ghost_timeout", "reassociate",
+                    "reassociate_growth", "merge", "merge_speed", "ghost_min_speed"});
+    const auto num = [&](std::string_view key, float& out, const Range& range) {
+      if (const json* v = o.find(key)) out = read_float(*v, o.path(key), range);
+    };
+    num("max_extrapolation", f.max_extrapolation_s, closed(0, 5));
+    num("late", f.late_s, left_open(0, 60));
+    num("ghost_timeout", f.ghost_timeout_s, closed(0, 3600));
+    num("reassociate", f.reassociate_m, closed(0, 20));
+    num("reassociate_growth", f.reassociate_growth_mps, closed(0, 5));
+    num("merge", f.merge_m, closed(0, 5));
+    num("merge_speed", f.merge_speed_mps, closed(0, 10));
+    num("ghost_min_speed", f.ghost_min_speed, closed(0, 3));
+  }
+
+  void parse_game(const json& j, const std::string& path) {
+    sim::GameDesc& g = scene_.game;
+    const Object o(j, path, {"mode", "teams", "players", "installation", "herding", "evacuation"});
+    if (const json* v = o.find("mode")) {
+      const std::string m = read_string(*v, o.path("mode"));
+      if (m == "installation") {
+        g.mode = sim::GameMode::Installation;
+      } else if (m == "herding") {
+        g.mode = sim::GameMode::Herding;
+      } else if (m == "evacuation") {
+        g.mode = sim::GameMode::Evacuation;
+      } else {
+        fail(o.path("mode"), "unknown mode " + quote(m) +
+                                 "; expected \"installation\", \"herding\" or \"evacuation\"");
+      }
+    }
+    if (const json* v = o.find("teams")) parse_teams(*v, o.path("teams"));
+    if (const json* v = o.find("players")) {
+      const Object p(*v, o.path("players"), {"max_speed", "max_accel"});
+      if (const json* x = p.find("max_speed"))
+        g.players.max_speed = read_float(*x, p.path("max_speed"), left_open(0, 10));
+      if (const json* x = p.find("max_accel"))
+        g.players.max_accel = read_float(*x, p.path("max_accel"), left_open(0, 100));
+    }
+    if (const json* v = o.find("installation")) parse_installation(*v, o.path("installation"));
+    if (const json* v = o.find("herding")) parse_herding(*v, o.path("herding"));
+    if (const json* v = o.find("evacuation")) parse_evacuation(*v, o.path("evacuation"));
+    if (g.mode == sim::GameMode::Evacuation && g.evacuation.exits.empty()) {
+      fail(o.path("mode"), "evacuation needs exits (game/evacuation/exits)");
+    }
+  }
+
+  void parse_teams(const json& j, const std::string& path) {
+    sim::TeamsDesc& t = scene_.game.teams;
+    const Object o(
+        j, path,
+        {"size", "recruit_radius", "spawn_missing", "disband_delay", "reform_delay", "plan"});
+    if (const json* v = o.find("size"))
+      t.size = read_u32(*v, o.path("size"), 0, 15) /* a group holds 16 */;
+    if (const json* v = o.find("recruit_radius"))
+      t.recruit_radius = read_float(*v, o.path("recruit_radius"), closed(0, 100));
+    if (const json* v = o.find("spawn_missing"))
+      t.spawn_missing = read_bool(*v, o.path("spawn_missing"));
+    if (const json* v = o.find("disband_delay"))
+      t.disband_delay_s = read_float(*v, o.path("disband_delay"), closed(0, 3600));
+    if (const json* v = o.find("reform_delay"))
+      t.reform_delay_s = read_float(*v, o.path("reform_delay"), closed(0, 3600));
+    if (const json* v = o.find("plan")) {
+      const std::string name = read_string(*v, o.path("plan"));
+      const auto it = plan_index_.find(name);
+      if (it == plan_index_.end())
+        fail(o.path("plan"), unknown_name("plan", "plans", name, plan_names_));
+      t.plan = it->second;
+    }
+  }
+
+  void parse_installation(const json& j, const std::string& path) {
+    sim::InstallationDesc& d = scene_.game.installation;
+    const Object o(j, path,
+                   {"reaction", "evade_radius", "still_speed", "still_seconds", "curious_radius",
+                    "curious_max", "gather_distance"});
+    if (const json* v = o.find("reaction")) {
+      const std::string r = read_string(*v, o.path("reaction"));
+      if (r == "evade") {
+        d.reaction = sim::Reaction::Evade;
+      } else if (r == "curious") {
+        d.reaction = sim::Reaction::Curious;
+      } else {
+        fail(o.path("reaction"),
+             "unknown reaction " + quote(r) + "; expected \"evade\" or \"curious\"");
+      }
+    }
+    const auto num = [&](std::string_view key, float& out, const Range& range) {
+      if (const json* v = o.find(key)) out = read_float(*v, o.path(key), range);
+    };
+    num("evade_radius", d.evade_radius, closed(0, 50));
+    num("still_speed", d.still_speed, closed(0, 2));
+    num("still_seconds", d.still_seconds, closed(0, 600));
+    num("curious_radius", d.curious_radius, closed(0, 100));
+    num("gather_distance", d.gather_distance, closed(0.3, 20));
+    if (const json* v = o.find("curious_max"))
+      d.curious_max = read_u32(*v, o.path("curious_max"), 0, 1000);
+  }
+
+  void parse_herding(const json& j, const std::string& path) {
+    sim::HerdingDesc& h = scene_.game.herding;
+    const Object o(j, path, {"zones", "round_seconds", "rounds", "target_score", "break_seconds"});
+    if (const json* zl = o.find("zones")) {
+      const std::string zp = o.path("zones");
+      read_array(*zl, zp, "zones");
+      for (size_t i = 0; i < zl->size(); ++i) {
+        const Object z((*zl)[i], join(zp, i), {"name", "rect", "circle", "team"});
+        sim::ZoneDesc zone;
+        zone.name = read_name(z.required("name"), z.path("name"));
+        for (const sim::ZoneDesc& other : h.zones) {
+          if (other.name == zone.name)
+            fail(z.path("name"), "duplicate zone name " + quote(zone.name));
+        }
+        const AreaRead a = read_area(z);
+        check_inside_bounds(a.area.bounds(), a.path);
+        zone.area = a.area;
+        if (const json* t = z.find("team"))
+          zone.team = static_cast<uint8_t>(read_u32(*t, z.path("team"), 0, 255));
+        h.zones.push_back(std::move(zone));
+      }
+    }
+    if (const json* v = o.find("round_seconds"))
+      h.round_seconds = read_float(*v, o.path("round_seconds"), left_open(0, 86400));
+    if (const json* v = o.find("rounds")) h.rounds = read_u32(*v, o.path("rounds"), 0, 100000);
+    if (const json* v = o.find("target_score"))
+      h.target_score = read_u32(*v, o.path("target_score"), 0, 1000000);
+    if (const json* v = o.find("break_seconds"))
+      h.break_seconds = read_float(*v, o.path("break_seconds"), closed(0, 3600));
+  }
+
+  // Each exit gets a sink plan of its own ("evacuate <exit>"), so a group can be sent to its
+  // nearest exit and counted there.
+  void parse_evacuation(const json& j, const std::string& path) {
+    sim::EvacuationDesc& e = scene_.game.evacuation;
+    const Object o(j, path, {"exits", "report_interval"});
+    if (const json* xl = o.find("exits")) {
+      const std::string xp = o.path("exits");
+      read_array(*xl, xp, "goal names");
+      for (size_t k = 0; k < xl->size(); ++k) {
+        const std::string gp = join(xp, k);
+        const std::string name = read_string((*xl)[k], gp);
+        const auto it = goal_index_.find(name);
+        if (it == goal_index_.end()) fail(gp, unknown_name("goal", "goals", name, goal_names_));
+        if (std::find(e.exits.begin(), e.exits.end(), it->second) != e.exits.end())
+          fail(gp, "exit " + quote(name) + " is listed twice");
+        PlanDesc plan;
+        plan.name = "evacuate " + name;
+        plan.goals = {it->second};
+        plan.order = PlanOrder::Sequence;
+        plan.end = PlanEnd::Sink;
+        e.exits.push_back(it->second);
+        e.exit_plans.push_back(static_cast<uint32_t>(scene_.plans.size()));
+        scene_.plans.push_back(std::move(plan));
+      }
+    }
+    if (const json* v = o.find("report_interval"))
+      e.report_interval_s = read_float(*v, o.path("report_interval"), left_open(0, 3600));
+  }
+
   void parse_cameras(const json& j, const std::string& path) {
     if (!j.is_array()) fail(path, "must be an array of cameras");
     for (size_t i = 0; i < j.size(); ++i) {
@@ -740,43 +939,11 @@ private:
   }
 
   void parse_forces(const json& j, const std::string& path) {
-    struct Field {
-      std::string_view key;
-      float ForceParams::*member;
-      Range range;
-    };
-    static constexpr double kPi = 3.14159265358979323846;
-    // Every float member of ForceParams, by its C++ name (and the two bools below).
-    static constexpr std::array<Field, 19> kFields{{
-        {"tau", &ForceParams::tau, kPositive},
-        {"speed_cap_factor", &ForceParams::speed_cap_factor, kPositive},
-        {"A", &ForceParams::A, kNonNegative},
-        {"B", &ForceParams::B, kPositive},
-        {"k", &ForceParams::k, kNonNegative},
-        {"kappa", &ForceParams::kappa, kNonNegative},
-        {"mass", &ForceParams::mass, kPositive},
-        {"anisotropy", &ForceParams::anisotropy, closed(0, 1)},
-        {"cutoff", &ForceParams::cutoff, kPositive},
-        {"fix_epsilon", &ForceParams::fix_epsilon, kNonNegative},
-        {"fix_upsilon", &ForceParams::fix_upsilon, kNonNegative},
-        {"beta1", &ForceParams::beta1, kNonNegative},
-        {"beta2", &ForceParams::beta2, kNonNegative},
-        {"beta3", &ForceParams::beta3, kNonNegative},
-        {"group_d0", &ForceParams::group_d0, kNonNegative},
-        {"vision_half_angle", &ForceParams::vision_half_angle, left_open(0, kPi + 1e-6)},
-        {"follow_distance", &ForceParams::follow_distance, kNonNegative},
-        {"follow_lookahead", &ForceParams::follow_lookahead, kNonNegative},
-        {"max_acceleration", &ForceParams::max_acceleration, kPositive},
-    }};
-    // ForceParams is all floats and two bools (padded to a float's size): a member added to it
-    // must be added to this table and to docs/scenes.md.
-    static_assert(sizeof(ForceParams) == sizeof(float) * (kFields.size() + 1),
-                  "ForceParams changed: update the forces table of the scene loader");
     std::vector<std::string_view> keys{"sliding_fix", "fix_on_tangential"};
-    for (const Field& fd : kFields) keys.push_back(fd.key);
+    for (const ForceField& fd : kForceFields) keys.push_back(fd.key);
     const Object o(j, path, keys);
     ForceParams& f = scene_.sim.force;
-    for (const Field& fd : kFields) {
+    for (const ForceField& fd : kForceFields) {
       if (const json* v = o.find(fd.key)) f.*fd.member = read_float(*v, o.path(fd.key), fd.range);
     }
     if (const json* v = o.find("sliding_fix")) f.sliding_fix = read_bool(*v, o.path("sliding_fix"));
@@ -933,6 +1100,29 @@ std::string json_message(const std::exception& e) {
 }
 
 }  // namespace
+
+sim::Status set_force_param(sim::ForceParams& params, std::string_view name, double value) {
+  for (const ForceField& fd : kForceFields) {
+    if (fd.key != name) continue;
+    if (!std::isfinite(value) || !fd.range.contains(value)) {
+      return Status::error(ErrorCode::InvalidArgument, "force parameter " + std::string(name) +
+                                                           " must be " + fd.range.text() +
+                                                           ", got " + fmt(value));
+    }
+    params.*fd.member = static_cast<float>(value);
+    return Status::success();
+  }
+  if (name == "sliding_fix" || name == "fix_on_tangential") {
+    if (value != 0.0 && value != 1.0)
+      return Status::error(ErrorCode::InvalidArgument, std::string(name) + " must be 0 or 1");
+    (name == "sliding_fix" ? params.sliding_fix : params.fix_on_tangential) = value != 0.0;
+    return Status::success();
+  }
+  std::vector<std::string> names{"sliding_fix", "fix_on_tangential"};
+  for (const ForceField& fd : kForceFields) names.emplace_back(fd.key);
+  return Status::error(ErrorCode::NotFound, "no force parameter " + quote(name) +
+                                                "; expected one of " + list_names(names));
+}
 
 sim::Result<sim::SceneDesc> parse_scene(const std::string& json_text,
                                         const std::string& source_name) {

@@ -304,6 +304,7 @@ struct World::Impl {
       });
     }
     spawners.resize(scene.spawners.size());
+    stats.arrived_by_goal.assign(scene.goals.size(), 0);
     ++stats.static_builds;
     return Status::success();
   }
@@ -327,15 +328,19 @@ struct World::Impl {
     }
     groups[g] = Group{};
     groups[g].alive = true;
-    groups[g].plan = plan;
     ++live_groups;
-    if (plan != kNoPlan) {
-      const PlanDesc& pd = scene.plans[plan];
-      groups[g].step =
-          pd.order == PlanOrder::Random ? rng.below(static_cast<uint32_t>(pd.goals.size())) : 0;
-      set_goal(groups[g], pd.goals[groups[g].step]);
-    }
+    start_plan(groups[g], plan);
     return g;
+  }
+
+  void start_plan(Group& g, uint32_t plan) {
+    g.plan = plan;
+    g.mode = NavMode::Stand;
+    g.dwell_until = 0.0;
+    if (plan == kNoPlan) return;
+    const PlanDesc& pd = scene.plans[plan];
+    g.step = pd.order == PlanOrder::Random ? rng.below(static_cast<uint32_t>(pd.goals.size())) : 0;
+    set_goal(g, pd.goals[g.step]);
   }
 
   void set_goal(Group& g, uint32_t goal) {
@@ -1073,6 +1078,7 @@ struct World::Impl {
           if (kind[i] != AgentKind::Virtual || !area.contains({px[i], py[i]})) continue;
           despawn_index(i);  // may free the group: g is then not used again
           ++stats.arrived;
+          ++stats.arrived_by_goal[g.goal];
           if (plan.respawn && spawner != kInvalid) ++spawners[spawner].pending;
         }
         continue;
@@ -1193,6 +1199,32 @@ Status World::set_external_state(AgentId id, Vec2 position, Vec2 velocity) {
   return Status::success();
 }
 
+Status World::set_kind(AgentId id, AgentKind k) {
+  Impl& w = *impl_;
+  const uint32_t i = w.dense(id);
+  if (i == kInvalid) return Status::error(ErrorCode::NotFound, "set_kind: no such agent");
+  if (k != AgentKind::Virtual && k != AgentKind::Tracked && k != AgentKind::Remote)
+    return Status::error(ErrorCode::InvalidArgument, "set_kind: unknown agent kind");
+  w.kind[i] = k;
+  return Status::success();
+}
+
+Status World::set_desired_speed(AgentId id, float speed) {
+  Impl& w = *impl_;
+  const uint32_t i = w.dense(id);
+  if (i == kInvalid) return Status::error(ErrorCode::NotFound, "set_desired_speed: no such agent");
+  if (!finite_nonneg(speed) || speed > 10.0f)
+    return Status::error(ErrorCode::InvalidArgument, "set_desired_speed: speed outside 0..10 m/s");
+  w.v0[i] = speed;
+  return Status::success();
+}
+
+std::optional<float> World::desired_speed(AgentId id) const {
+  const uint32_t i = impl_->dense(id);
+  if (i == kInvalid) return std::nullopt;
+  return impl_->v0[i];
+}
+
 Result<GroupId> World::create_group(uint32_t plan) {
   if (plan != kNoPlan && plan >= impl_->scene.plans.size())
     return Status::error(ErrorCode::NotFound, "create_group: no such plan");
@@ -1230,6 +1262,39 @@ Status World::set_group_target(GroupId g, Vec2 target) {
   gr.target = target;
   gr.dwell_until = 0.0;
   return Status::success();
+}
+
+Status World::set_group_plan(GroupId g, uint32_t plan) {
+  Impl& w = *impl_;
+  if (!w.group_ok(g)) return Status::error(ErrorCode::NotFound, "set_group_plan: no such group");
+  if (plan != kNoPlan && plan >= w.scene.plans.size())
+    return Status::error(ErrorCode::NotFound, "set_group_plan: no such plan");
+  w.start_plan(w.groups[g], plan);
+  return Status::success();
+}
+
+Result<GroupId> World::leave_group(AgentId agent, uint32_t plan) {
+  Impl& w = *impl_;
+  const uint32_t i = w.dense(agent);
+  if (i == kInvalid) return Status::error(ErrorCode::NotFound, "leave_group: no such agent");
+  if (plan != kNoPlan && plan >= w.scene.plans.size())
+    return Status::error(ErrorCode::NotFound, "leave_group: no such plan");
+  const GroupId g = w.new_group(plan);
+  w.remove_member(w.group[i], agent.slot);
+  w.add_member(g, agent.slot);
+  w.group[i] = g;
+  return g;
+}
+
+std::optional<GroupId> World::group_of(AgentId agent) const {
+  const uint32_t i = impl_->dense(agent);
+  if (i == kInvalid) return std::nullopt;
+  return impl_->group[i];
+}
+
+std::optional<uint32_t> World::group_plan(GroupId g) const {
+  if (!impl_->group_ok(g)) return std::nullopt;
+  return impl_->groups[g].plan;
 }
 
 std::optional<AgentId> World::group_leader(GroupId g) const {

@@ -10,6 +10,7 @@
 
 #include <cstdint>
 #include <string>
+#include <string_view>
 
 #include "throng/sim/scene.hpp"
 #include "throng/sim/status.hpp"
@@ -25,6 +26,12 @@ inline constexpr uint64_t kMaxSceneFileBytes = uint64_t{64} << 20;
 
 // Reads and parses the scene file at `path`; `path` is the <file> of error messages.
 throng::sim::Result<throng::sim::SceneDesc> load_scene_file(const std::string& path);
+
+// Sets one force parameter by its scene-file name ("A", "tau", "sliding_fix" 0/1, ...), with
+// the scene file's range checks; NotFound names the parameters there are. (Operators' live
+// changes; World::set_force_params applies the result.)
+throng::sim::Status set_force_param(throng::sim::ForceParams& params, std::string_view name,
+                                    double value);
 
 // Parses a scene from JSON text; `source_name` is the <file> of error messages.
 throng::sim::Result<throng::sim::SceneDesc> parse_scene(const std::string& json_text,

@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <span>
+#include <vector>
 
 #include "throng/sim/params.hpp"
 #include "throng/sim/scene.hpp"
@@ -69,7 +70,8 @@ struct TickProfile {  // milliseconds spent in each phase of the last tick
 struct WorldStats {
   uint64_t spawned = 0;
   uint64_t despawned = 0;
-  uint64_t arrived = 0;          // agents that entered a sink goal
+  uint64_t arrived = 0;                   // agents that entered a sink goal
+  std::vector<uint64_t> arrived_by_goal;  // the same, by goal index (scene.goals)
   uint64_t rejected_inputs = 0;  // external states refused at the API (NaN, out of bounds...)
   uint64_t static_builds = 0;    // builds of walls/fields/grids: once per world
   uint64_t reorders = 0;
@@ -104,6 +106,13 @@ public:
   // Sets a Tracked or Remote agent's state for the next tick. Refuses (and counts) NaN,
   // infinite, out-of-bounds positions and speeds above 15 m/s: they never enter the world.
   Status set_external_state(AgentId id, Vec2 position, Vec2 velocity);
+  // Hands an agent to the simulator (Virtual) or takes it from it (Tracked, Remote) without
+  // removing it: its id, position, velocity and group stay. Fusion turns a tracked person the
+  // cameras lost into a Virtual "ghost" this way, and back when the track returns.
+  Status set_kind(AgentId id, AgentKind kind);
+  // Desired walking speed v0 of a Virtual agent (0 .. 10 m/s) [H2000 eq. 1].
+  Status set_desired_speed(AgentId id, float speed);
+  [[nodiscard]] std::optional<float> desired_speed(AgentId id) const;
 
   // ---- Groups -----------------------------------------------------------------------------
   Result<GroupId> create_group(uint32_t plan);
@@ -112,6 +121,13 @@ public:
   Status join_group(AgentId agent, GroupId group);
   // Sends the group straight to a point (no plan, no navigation field); it stands on arrival.
   Status set_group_target(GroupId group, Vec2 target);
+  // Puts the group (back) on a plan from its first goal (a random one for Random plans);
+  // kNoPlan: it stands where it is.
+  Status set_group_plan(GroupId group, uint32_t plan);
+  // Takes the agent out of its group into a new group of one that follows `plan`.
+  Result<GroupId> leave_group(AgentId agent, uint32_t plan);
+  [[nodiscard]] std::optional<GroupId> group_of(AgentId agent) const;
+  [[nodiscard]] std::optional<uint32_t> group_plan(GroupId group) const;  // kNoPlan: none
   [[nodiscard]] std::optional<AgentId> group_leader(GroupId group) const;
   [[nodiscard]] uint32_t group_size(GroupId group) const;
   [[nodiscard]] size_t group_count() const;  // live groups, solo agents included
