@@ -103,9 +103,16 @@ std::string escape_help(std::string_view help) {
 std::string format_value(double value) {
   if (std::isnan(value)) return "NaN";
   if (std::isinf(value)) return value > 0 ? "+Inf" : "-Inf";
-  char buffer[32];
-  const auto [end, ec] = std::to_chars(buffer, buffer + sizeof buffer, value);
-  if (ec != std::errc{}) return "NaN";  // cannot happen with 32 bytes; never emit garbage
+  // Shortest round-trip digits; plain decimals where they stay short (counts, byte totals,
+  // bucket bounds such as 0.0005, which scrapers and people expect written so), exponents
+  // for the very small and very large.
+  const double magnitude = std::fabs(value);
+  const bool fixed = value == 0.0 || (magnitude >= 1e-4 && magnitude < 1e15);
+  char buffer[64];
+  const auto [end, ec] =
+      fixed ? std::to_chars(buffer, buffer + sizeof buffer, value, std::chars_format::fixed)
+            : std::to_chars(buffer, buffer + sizeof buffer, value);
+  if (ec != std::errc{}) return "NaN";  // cannot happen with 64 bytes; never emit garbage
   return {buffer, end};
 }
 

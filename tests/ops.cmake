@@ -1,0 +1,11 @@
+# Tests for server/ops (metric registry, Prometheus text, the Beast HTTP server) and the
+# server's metric families (server/app/metrics_runtime.*). HTTP tests run on 127.0.0.1 with
+# ephemeral ports and short timeouts.
+throng_test(throng_ops_unit_tests LABEL unit
+  SOURCES unit/ops_metrics_test.cpp
+  LIBS throng::ops)
+throng_test(throng_ops_tests LABEL integration
+  SOURCES integration/ops_http_test.cpp integration/ops_server_metrics_test.cpp
+          ${PROJECT_SOURCE_DIR}/server/app/metrics_runtime.cpp
+  LIBS throng::ops throng::net throng::vision spdlog::spdlog CLI11::CLI11)
+target_include_directories(throng_ops_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/app)
