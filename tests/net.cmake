@@ -7,3 +7,11 @@ throng_test(throng_net_tests LABEL integration
   LIBS throng::net throng::protocol throng::sim)
 # interest.hpp is private to the library; the tests check it directly.
 target_include_directories(throng_net_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/net/src)
+
+# The throng-vision executable: exit codes, and a synthetic camera feeding a server on loopback.
+throng_test(throng_vision_cli_tests LABEL integration
+  SOURCES integration/vision_cli_test.cpp
+  LIBS throng::net throng::protocol throng::sim)
+target_compile_definitions(throng_vision_cli_tests PRIVATE
+  THRONG_VISION_EXE="$<TARGET_FILE:throng-vision>")
+add_dependencies(throng_vision_cli_tests throng-vision)

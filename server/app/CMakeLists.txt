@@ -3,3 +3,9 @@ target_link_libraries(throng-server PRIVATE throng::sim throng::scene throng::ne
                                             CLI11::CLI11)
 target_compile_definitions(throng-server PRIVATE THRONG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 throng_target_defaults(throng-server)
+
+# throng-vision: one camera's vision stage as a process of its own (possibly on another host),
+# sending its tracks to a throng-server over the control channel.
+add_executable(throng-vision vision_main.cpp)
+target_link_libraries(throng-vision PRIVATE throng::net throng::vision spdlog::spdlog CLI11::CLI11)
+throng_target_defaults(throng-vision)

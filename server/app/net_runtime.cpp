@@ -22,6 +22,10 @@ void add_net_options(CLI::App& app, NetOptions& o) {
   app.add_option("--operator-secret", o.operator_secret,
                  "Shared secret operators must present (empty: no operators)")
       ->envname("THRONG_OPERATOR_SECRET");
+  app.add_option("--vision-secret", o.vision_secret,
+                 "Shared secret remote vision processes (throng-vision) must present (empty: "
+                 "none accepted)")
+      ->envname("THRONG_VISION_SECRET");
   app.add_option("--max-clients", o.max_clients, "Connected clients at most")
       ->check(CLI::Range(1, 1'000'000))
       ->capture_default_str();
@@ -36,6 +40,7 @@ sim::Result<std::unique_ptr<Net>> start_net(sim::World& world, const NetOptions&
   config.budget_bps = o.budget_kbps * 1000;
   config.encrypt = o.encrypt;
   config.operator_secret = o.operator_secret;
+  config.vision_secret = o.vision_secret;
   const auto quant = net::quantization_for(world.scene());
   auto server = net::Server::start(config, net::describe_scene(world.scene()), quant);
   if (!server) return server.error();

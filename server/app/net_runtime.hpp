@@ -22,6 +22,7 @@ struct NetOptions {
   uint32_t budget_kbps = 2000;
   bool encrypt = false;
   std::string operator_secret;  // also THRONG_OPERATOR_SECRET
+  std::string vision_secret;    // also THRONG_VISION_SECRET; empty: no remote vision
   uint32_t max_clients = 2000;
 };
 

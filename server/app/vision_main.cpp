@@ -1,0 +1,282 @@
+// throng-vision: the vision stage as a process of its own, next to the camera (the seed's
+// "vision on an embedded device, simulation on a remote computer"). It runs one camera through
+// vision::VisionRunner and sends every new track set to a throng-server over the control
+// channel as a vision-role client (protocol/SPEC.md §3.10), through net::TrackSender: the
+// camera never waits for the network, and a server that goes away is reconnected.
+//
+//   throng-vision --server HOST:PORT --camera URI [--camera-file F] [--vision-config F]
+//                 [--name N] [--secret S | env THRONG_VISION_SECRET] [--seconds S]
+//                 [--log-level L]
+//
+// Exit codes: 0 done (--seconds, SIGINT/SIGTERM, or a finite source ended), 2 a bad --server
+// address, 4 the server refused the credentials or the protocol version, 5 a camera that can
+// never work (malformed source URI, missing or broken camera file or vision config), 1
+// unexpected exception; bad command lines exit with CLI11's codes. Logs go to stderr.
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <csignal>
+#include <cstdint>
+#include <exception>
+#include <memory>
+#include <optional>
+#include <string>
+#include <thread>
+
+#include <spdlog/fmt/fmt.h>
+#include <spdlog/sinks/stdout_color_sinks.h>
+#include <spdlog/spdlog.h>
+#include <CLI/CLI.hpp>
+
+#include "throng/net/track_sender.hpp"
+#include "throng/protocol/control.hpp"
+#include "throng/vision/runner.hpp"
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+constexpr int kExitOk = 0;
+constexpr int kExitUnexpected = 1;
+constexpr int kExitBadServer = 2;
+constexpr int kExitRefused = 4;
+constexpr int kExitVisionError = 5;
+
+// How often the loop looks for a new track set: well under a frame at 30 fps, so a set waits
+// at most a few ms before it is handed to the sender.
+constexpr auto kPollPeriod = std::chrono::milliseconds(4);
+// A capture time mapped from the source's clock that falls this far before the wall-clock
+// estimate means the source clock jumped back or runs slow (a file looped, a camera
+// restarted): map afresh. One after the estimate (beyond clock jitter) is impossible, since a
+// frame is captured before it is processed: a source clock running fast (a synthetic or file
+// source not paced to real time) is mapped afresh at once.
+constexpr double kReanchorEarlyS = 0.25;
+constexpr double kReanchorLateS = 0.002;
+
+struct Options {
+  std::string server;
+  std::string camera;
+  std::string camera_file;
+  std::string vision_config;
+  std::string name = "throng-vision";
+  std::string secret;
+  double seconds = 0;
+  std::string log_level = "info";
+};
+
+volatile std::sig_atomic_t g_stop_signal = 0;
+
+void on_stop_signal(int signal_number) {
+  g_stop_signal = signal_number;
+}
+
+struct HostPort {
+  std::string host;
+  uint16_t port = 0;
+};
+
+// "host:port", "1.2.3.4:port" or "[::1]:port".
+std::optional<HostPort> parse_host_port(const std::string& s) {
+  const size_t colon = s.rfind(':');
+  if (colon == std::string::npos || colon == 0 || colon + 1 == s.size()) return std::nullopt;
+  std::string host = s.substr(0, colon);
+  if (host.front() == '[') {
+    if (host.size() < 3 || host.back() != ']') return std::nullopt;
+    host = host.substr(1, host.size() - 2);
+  }
+  const std::string port_text = s.substr(colon + 1);
+  if (port_text.size() > 5 || port_text.find_first_not_of("0123456789") != std::string::npos) {
+    return std::nullopt;
+  }
+  const unsigned long port = std::stoul(port_text);
+  if (port == 0 || port > 65535) return std::nullopt;
+  return HostPort{host, static_cast<uint16_t>(port)};
+}
+
+double unix_now_s() {
+  return std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
+}
+
+// Maps the source's capture timestamps (driver, media or synthetic clock: not the wall clock)
+// to Unix time. The offset is fixed on the first set from when the runner published it minus
+// its processing time, so the spacing between frames stays the source's own; it is fixed
+// again when the mapping strays from that estimate (kReanchorEarlyS, kReanchorLateS).
+class CaptureClock {
+public:
+  uint64_t unix_us(double timestamp_s, double published_age_s, double processing_ms) {
+    const double estimate = unix_now_s() - published_age_s - processing_ms * 1e-3;
+    const double mapped = timestamp_s + offset_s_;
+    if (!anchored_ || mapped < estimate - kReanchorEarlyS || mapped > estimate + kReanchorLateS) {
+      offset_s_ = estimate - timestamp_s;
+      anchored_ = true;
+    }
+    const double t = timestamp_s + offset_s_;
+    return t > 0 ? static_cast<uint64_t>(std::llround(t * 1e6)) : 0;
+  }
+
+private:
+  bool anchored_ = false;
+  double offset_s_ = 0;
+};
+
+throng::protocol::TrackState wire_state(throng::vision::TrackState s) {
+  using throng::protocol::TrackState;
+  switch (s) {
+    case throng::vision::TrackState::Tentative:
+      return TrackState::Tentative;
+    case throng::vision::TrackState::Confirmed:
+      return TrackState::Confirmed;
+    case throng::vision::TrackState::Lost:
+      return TrackState::Lost;
+  }
+  return TrackState::Tentative;
+}
+
+throng::protocol::TrackSet to_wire(const throng::vision::TrackSet& set, const std::string& camera,
+                                   uint32_t sequence, uint64_t capture_unix_us) {
+  throng::protocol::TrackSet out;
+  out.camera = camera;
+  out.sequence = sequence;
+  out.capture_unix_us = capture_unix_us;
+  out.tracks.reserve(std::min(set.tracks.size(), throng::protocol::kMaxTracks));
+  for (const throng::vision::Track& t : set.tracks) {
+    if (out.tracks.size() == throng::protocol::kMaxTracks) break;
+    // The wire refuses non-finite numbers; a track without a finite position says nothing.
+    if (!std::isfinite(t.floor.x) || !std::isfinite(t.floor.y)) continue;
+    const auto finite_or_zero = [](float v) { return std::isfinite(v) ? v : 0.0f; };
+    out.tracks.push_back({t.id, wire_state(t.state), t.floor.x, t.floor.y,
+                          finite_or_zero(t.velocity.x), finite_or_zero(t.velocity.y)});
+  }
+  return out;
+}
+
+std::string sender_status(const throng::net::TrackSenderStatus& s, const std::string& server) {
+  std::string text = s.connected
+                         ? fmt::format("server {} connected (session {})", server, s.session_id)
+                         : fmt::format("server {} not connected", server);
+  text += fmt::format(", sent {}, coalesced {}, reconnects {}", s.sent, s.coalesced, s.reconnects);
+  if (!s.connected && !s.last_error.empty()) text += " (" + s.last_error + ")";
+  return text;
+}
+
+int run(const Options& options) {
+  const auto where = parse_host_port(options.server);
+  if (!where) {
+    spdlog::critical("--server '{}': expected HOST:PORT (port 1..65535)", options.server);
+    return kExitBadServer;
+  }
+
+  throng::vision::RunnerOptions ro;
+  ro.source = options.camera;
+  if (!options.camera_file.empty()) ro.camera_file = options.camera_file;
+  if (!options.vision_config.empty()) {
+    auto config = throng::vision::load_vision_config(options.vision_config);
+    if (!config) {
+      spdlog::critical("camera {}: {}", options.camera, config.error().message);
+      return kExitVisionError;
+    }
+    ro.config = std::move(*config);
+  }
+  auto runner = throng::vision::VisionRunner::start(std::move(ro));
+  if (!runner) {
+    spdlog::critical("camera {}: {}", options.camera, runner.error().message);
+    return kExitVisionError;
+  }
+
+  throng::net::TrackSenderOptions so;
+  so.host = where->host;
+  so.port = where->port;
+  so.name = options.name;
+  so.secret = options.secret;
+  auto sender = throng::net::TrackSender::start(std::move(so));
+  if (!sender) {
+    spdlog::critical("{}", sender.error().message);
+    return kExitBadServer;
+  }
+  spdlog::info("vision: camera {} running, sending to {}", options.camera, options.server);
+
+  std::shared_ptr<const throng::vision::TrackSet> last;
+  CaptureClock capture_clock;
+  uint32_t sequence = 0;
+  const auto start = Clock::now();
+  auto next_status = start + std::chrono::seconds(1);
+  int code = kExitOk;
+  while (g_stop_signal == 0) {
+    const auto now = Clock::now();
+    if (options.seconds > 0 &&
+        std::chrono::duration<double>(now - start).count() >= options.seconds)
+      break;
+    const throng::net::TrackSenderStatus st = (*sender)->status();
+    if (st.fatal) {
+      spdlog::critical("{}", st.last_error);
+      code = kExitRefused;
+      break;
+    }
+    const auto published = (*runner)->latest_published();
+    if (published.tracks && published.tracks != last) {
+      last = published.tracks;
+      const throng::vision::RunnerStats rs = (*runner)->stats();
+      const uint64_t at = capture_clock.unix_us(last->timestamp_s, published.age_s, rs.times.total);
+      (*sender)->send(to_wire(*last, options.camera, ++sequence, at));
+    }
+    if (now >= next_status) {
+      const throng::vision::RunnerStats rs = (*runner)->stats();
+      const std::string camera =
+          rs.connected ? fmt::format("vision {:.1f} fps, {} confirmed, {:.2f} ms/frame", rs.fps,
+                                     rs.confirmed_tracks, rs.times.total)
+                       : fmt::format("vision: camera down ({})", rs.last_error);
+      spdlog::info("{} | {}", camera, sender_status(st, options.server));
+      next_status = now + std::chrono::seconds(1);
+      if (rs.finished && published.tracks == last) {
+        spdlog::info("camera {} ended", options.camera);
+        break;
+      }
+    }
+    std::this_thread::sleep_for(kPollPeriod);
+  }
+  if (g_stop_signal != 0) spdlog::info("stopping on signal {}", static_cast<int>(g_stop_signal));
+  (*sender)->stop();
+  (*runner)->stop();
+  const throng::net::TrackSenderStatus st = (*sender)->status();
+  spdlog::info("vision: {} track sets made | {}", sequence, sender_status(st, options.server));
+  return code;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  std::signal(SIGINT, on_stop_signal);
+  std::signal(SIGTERM, on_stop_signal);
+
+  CLI::App app{"Throng remote vision: runs a camera and sends its tracks to a throng-server"};
+  Options options;
+  app.add_option("--server", options.server, "The server's control channel, HOST:PORT")->required();
+  app.add_option("--camera", options.camera,
+                 "Camera source URI (v4l2:, file:, images:, synthetic:)")
+      ->required();
+  app.add_option("--camera-file", options.camera_file,
+                 "Camera file (image -> floor calibration); needed unless the source is synthetic");
+  app.add_option("--vision-config", options.vision_config, "Vision configuration JSON");
+  app.add_option("--name", options.name, "Name shown to the server's operators")
+      ->capture_default_str();
+  app.add_option("--secret", options.secret, "The server's vision secret")
+      ->envname("THRONG_VISION_SECRET");
+  app.add_option("--seconds", options.seconds, "Stop after this many seconds (0: no limit)")
+      ->check(CLI::Range(0.0, 1.0e9))
+      ->capture_default_str();
+  app.add_option("--log-level", options.log_level, "Log level")
+      ->transform(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"},
+                                CLI::ignore_case))
+      ->capture_default_str();
+  CLI11_PARSE(app, argc, argv);
+
+  try {
+    spdlog::set_default_logger(spdlog::stderr_color_mt("throng-vision"));
+    spdlog::set_level(spdlog::level::from_str(options.log_level));
+    return run(options);
+  } catch (const std::exception& e) {
+    spdlog::critical("unexpected error: {}", e.what());
+    return kExitUnexpected;
+  }
+}
