@@ -69,13 +69,26 @@ int main(int argc, char** argv) {
        {ControlMessage(Hello{kProtocolVersion, Role::Operator, "op", "secret"}), ControlMessage(w),
         ControlMessage(Event{EventKind::Score, 5, 6, 7, "goal"}),
         ControlMessage(OperatorCommand{1, OperatorOp::SpawnAgents, 3, 1, 2, ""}),
-        ControlMessage(ServerStats{}), ControlMessage(Bye{ByeReason::Kicked, "bye"})}) {
+        ControlMessage(ServerStats{}), ControlMessage(Bye{ByeReason::Kicked, "bye"}),
+        ControlMessage(TrackSet{"cam",
+                                4,
+                                1'700'000'000'000'000ull,
+                                {{1, TrackState::Confirmed, 1.5f, 2.5f, 0.5f, 0},
+                                 {2, TrackState::Lost, 3, 4, 0, -0.25f}}})}) {
     const auto f = encode_frame(m);
     stream.insert(stream.end(), f.begin(), f.end());
   }
   write(out + "/frames/stream", stream);
   const auto hello = encode_frame(Hello{});
   write(out + "/frames/hello_body", std::span(hello).subspan(4));
+  OperatorCommand zone{2, OperatorOp::MoveZone, 0, 5, 6, "goal"};
+  zone.radius = 1.5f;
+  zone.value = 0.25f;
+  const auto zone_frame = encode_frame(zone);
+  write(out + "/frames/operator_move_zone", zone_frame);
+  const auto tracks =
+      encode_frame(TrackSet{"cam", 9, 1, {{7, TrackState::Tentative, -1, 0.5f, 2, 0}}});
+  write(out + "/frames/track_set", tracks);
 
   const SessionKey key = fuzz::fuzz_key();
   std::array<uint8_t, kTokenBytes> token{};
