@@ -108,7 +108,8 @@ public:
   ops::Registry& registry() { return registry_; }    // for families of other modules
 
   // Adds /metrics and /health to a server that is not started yet (issue 8 adds its own
-  // routes to the same server).
+  // routes to the same server). The handlers use this object: stop that server before this
+  // object is destroyed.
   sim::Status add_routes(ops::HttpServer& server);
   // An HTTP server of its own with add_routes(); logs "http listening on ADDR:PORT".
   sim::Status start_http(const HttpOptions& options);

@@ -1,5 +1,7 @@
 #include "throng/ops/http_server.hpp"
 
+#include <algorithm>
+#include <array>
 #include <chrono>
 #include <exception>
 #include <optional>
@@ -160,8 +162,29 @@ private:
       return;
     }
     if (ec) return close();
-    if (!response_.keep_alive()) return close();
+    if (!response_.keep_alive()) return linger();
     read();
+  }
+
+  // Closing a socket that still holds unread bytes (the rest of a refused request) makes the
+  // kernel send a reset, which can destroy the answer before the client reads it. So: end our
+  // side, then read and discard what the client still sends, for a short while and a bounded
+  // amount, and only then close (a "lingering close", as web servers do).
+  void linger() {
+    error_code ignored;
+    stream_.socket().shutdown(tcp::socket::shutdown_send, ignored);
+    stream_.expires_after(
+        std::min(server_.timeout(), std::chrono::steady_clock::duration(std::chrono::seconds(1))));
+    drain();
+  }
+
+  void drain() {
+    stream_.async_read_some(asio::buffer(scratch_),
+                            [self = shared_from_this()](error_code ec, size_t bytes) {
+                              self->drained_ += bytes;
+                              if (ec || self->drained_ > kMaxDrainBytes) return self->close();
+                              self->drain();
+                            });
   }
 
   void close() {
@@ -170,7 +193,11 @@ private:
     stream_.socket().close(ignored);
   }
 
+  static constexpr size_t kMaxDrainBytes = 64 * 1024;
+
   beast::tcp_stream stream_;
+  std::array<char, 4096> scratch_{};
+  size_t drained_ = 0;
   beast::flat_buffer buffer_;
   std::optional<http::request_parser<http::empty_body>> parser_;
   http::response<http::string_body> response_;
