@@ -593,7 +593,9 @@ private:
 
   void parse_herding(const json& j, const std::string& path) {
     sim::HerdingDesc& h = scene_.game.herding;
-    const Object o(j, path, {"zones", "round_seconds", "rounds", "target_score", "break_seconds"});
+    const Object o(
+        j, path,
+        {"zones", "round_seconds", "rounds", "target_score", "break_seconds", "captured_cooldown"});
     if (const json* zl = o.find("zones")) {
       const std::string zp = o.path("zones");
       read_array(*zl, zp, "zones");
@@ -620,6 +622,8 @@ private:
       h.target_score = read_u32(*v, o.path("target_score"), 0, 1000000);
     if (const json* v = o.find("break_seconds"))
       h.break_seconds = read_float(*v, o.path("break_seconds"), closed(0, 3600));
+    if (const json* v = o.find("captured_cooldown"))
+      h.captured_cooldown_s = read_float(*v, o.path("captured_cooldown"), closed(0, 3600));
   }
 
   // Each exit gets a sink plan of its own ("evacuate <exit>"), so a group can be sent to its

@@ -80,6 +80,9 @@ struct HerdingDesc {
   uint32_t rounds = 0;         // 0: rounds follow each other forever
   uint32_t target_score = 0;   // a team reaching it wins the round at once (0: none)
   float break_seconds = 5.0f;  // between rounds
+  // s a captured (released) agent cannot be recruited again, so a leader standing by the
+  // zone does not take it straight back in
+  float captured_cooldown_s = 10.0f;
 };
 
 struct EvacuationDesc {
