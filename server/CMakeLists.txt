@@ -1,5 +1,6 @@
 add_subdirectory(sim)
 add_subdirectory(scene)
+add_subdirectory(fusion)
 add_subdirectory(vision)
 add_subdirectory(net)
 add_subdirectory(ops)

@@ -34,6 +34,7 @@ if(THRONG_BUILD_TESTS)
   include(protocol.cmake)  # protocol codec, messages, crypto; fuzz smoke runs
   include(net.cmake)       # server networking, security
   include(ops.cmake)       # metrics registry, HTTP server, /metrics and /health
+  include(fusion.cmake)    # camera tracks -> tracked agents and ghosts, multi-camera fusion
   include(client.cmake)    # client library, bots, loopback and lossy-relay integration
   # vision: each part of server/vision keeps its tests in tests/vision/*.cmake
   file(GLOB vision_test_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vision/*.cmake)

@@ -32,6 +32,13 @@ struct FusionDesc {
   // Ghosts walk on at the speed the track had, at least this (so a stopped person's ghost
   // does not freeze forever) and at most the crowd's speed_max.
   float ghost_min_speed = 0.0f;
+  // A ghost is sent straight ahead to the point this many seconds of walking away, refreshed
+  // every tick: far enough that it never arrives (and never eases in), near enough that the
+  // target stays inside the scene until the person would really have reached a wall.
+  float ghost_horizon_s = 2.5f;
+  // The agent follows its track's motion exactly, plus at most this much correction per second
+  // towards it: a returning ghost, a handover or a track that jumps slides, never teleports.
+  float max_correction_mps = 3.0f;
 };
 
 // Leaders and their teams (server/game).
