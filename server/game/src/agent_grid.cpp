@@ -56,6 +56,7 @@ void AgentGrid::build(const sim::World& world, float cell,
   built_ = true;
   world_ = &world;
   tick_ = world.tick();
+  spawned_ = world.stats().spawned;
 }
 
 void AgentGrid::query(sim::Vec2 p, float radius, std::vector<Hit>& out) const {

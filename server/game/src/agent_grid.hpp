@@ -37,8 +37,10 @@ public:
 
   [[nodiscard]] const Entry& entry(uint32_t k) const { return entries_[k]; }
   [[nodiscard]] size_t size() const { return entries_.size(); }
-  [[nodiscard]] bool built_for(const sim::World* world, uint64_t tick) const {
-    return built_ && world == world_ && tick == tick_;
+  // Still current: same world, same tick, and no agent spawned since (positions only change
+  // in a step; new agents would be missing).
+  [[nodiscard]] bool built_for(const sim::World& world) const {
+    return built_ && &world == world_ && world.tick() == tick_ && world.stats().spawned == spawned_;
   }
 
 private:
@@ -53,6 +55,7 @@ private:
   bool built_ = false;
   const sim::World* world_ = nullptr;
   uint64_t tick_ = 0;
+  uint64_t spawned_ = 0;
 };
 
 }  // namespace throng::game

@@ -52,9 +52,17 @@ size_t InstallationRules::gathered(AgentId visitor) const {
   return it == watches_.end() ? 0 : it->second.gatherers.size();
 }
 
+std::vector<AgentId> InstallationRules::gatherers(AgentId visitor) const {
+  std::vector<AgentId> out;
+  if (const auto it = watches_.find(visitor.packed()); it != watches_.end()) {
+    for (const Gatherer& g : it->second.gatherers) out.push_back(g.agent);
+  }
+  return out;
+}
+
 void InstallationRules::build_grid(const World& world, const Teams& teams,
                                    std::span<const Visitor> visitors, float cell) {
-  if (grid_->built_for(&world, world.tick())) return;
+  if (grid_->built_for(world)) return;
   // Visitors' agents are Tracked (not free) unless they are ghosts: those are excluded here.
   std::vector<uint64_t> ghosts;
   for (const Visitor& v : visitors) {

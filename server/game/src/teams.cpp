@@ -151,7 +151,7 @@ std::optional<uint8_t> Teams::allocate_id() {
 AgentGrid& Teams::grid_for(const World& world) {
   // Positions do not change between steps, so one grid serves every recruitment of a tick.
   // Agents recruited or spawned since it was built are rechecked when taken.
-  if (!grid_->built_for(&world, world.tick())) {
+  if (!grid_->built_for(world)) {
     grid_->build(world, std::max(desc_.recruit_radius, 1.0f),
                  [&](size_t i) { return is_free(world, i); });
   }

@@ -42,6 +42,7 @@ public:
 
   // Agents now gathered around (or walking to) the visitor; 0 for unknown visitors.
   [[nodiscard]] size_t gathered(sim::AgentId visitor) const;
+  [[nodiscard]] std::vector<sim::AgentId> gatherers(sim::AgentId visitor) const;
   [[nodiscard]] size_t evading_groups() const { return evading_.size(); }
 
 private:
