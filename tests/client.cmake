@@ -12,7 +12,7 @@ target_include_directories(throng_client_unit_tests PRIVATE ${PROJECT_SOURCE_DIR
 throng_test(throng_client_integration_tests LABEL integration
   SOURCES integration/net_loopback_test.cpp integration/net_lossy_test.cpp
           integration/net_loopback_reconnect_test.cpp integration/net_loopback_bots_test.cpp
-  LIBS throng::client_net throng::net throng::sim nlohmann_json::nlohmann_json)
+  LIBS throng::client_net throng::net throng::director throng::sim nlohmann_json::nlohmann_json)
 target_compile_definitions(throng_client_integration_tests PRIVATE
   THRONG_BOTS_EXE="$<TARGET_FILE:throng-bots>")
 add_dependencies(throng_client_integration_tests throng-bots)

@@ -15,3 +15,8 @@ throng_test(throng_vision_cli_tests LABEL integration
 target_compile_definitions(throng_vision_cli_tests PRIVATE
   THRONG_VISION_EXE="$<TARGET_FILE:throng-vision>")
 add_dependencies(throng_vision_cli_tests throng-vision)
+
+# The director against a live server: players, operators and their refusals.
+throng_test(throng_director_net_tests LABEL integration
+  SOURCES integration/director_net_test.cpp
+  LIBS throng::director throng::net throng::protocol throng::sim)

@@ -8,17 +8,23 @@
 //
 // Network (docs/networking.md): unless --no-net, the server listens on --bind (default
 // 127.0.0.1) at --port (default 7777; 0 picks a free one) for TCP and UDP alike, and logs
-// "listening on ADDR:PORT (tcp+udp)". The network runs on its own thread; each tick this
-// loop takes the clients' commands, applies them to the world, steps it (unless an operator
-// paused it), and on snapshot ticks hands the network one quantized view of the world.
-// Neither side ever waits on a socket.
+// "listening on ADDR:PORT (tcp+udp)". The network runs on its own thread, each camera on its
+// own (vision runs asynchronously from the simulation). Each tick this loop takes the clients'
+// commands and the newest track set of every camera (local, or remote throng-vision
+// processes), hands them to the director (server/game: fusion, teams, game rules, the world's
+// step unless an operator paused it), records them (--record), and on snapshot ticks hands the
+// network one quantized view of the world. Nothing here waits on a socket or a camera.
+//
+// --replay FILE runs a recording instead: the same inputs, tick by tick, with no network and
+// no camera, checking the world's state hash after every tick (docs/game.md).
 //
 // All logging goes to stderr (spdlog), which keeps stdout free for machine-readable output.
 //
 // Exit codes: 0 done or stopped by SIGINT/SIGTERM, 2 scene not loadable, 3 world not
-// creatable, 4 network not startable (port in use, bad --bind address, snapshot rate that
-// does not divide the tick rate), 5 a camera that can never work (malformed source URI,
-// missing or broken camera file or vision config), 1 unexpected exception; bad command lines exit
+// creatable, 4 network or HTTP not startable (port in use, bad --bind address, snapshot rate
+// that does not divide the tick rate), 5 a camera that can never work (malformed source URI,
+// missing or broken camera file or vision config), 6 a replay that diverged from its recording
+// or a recording that cannot be read or written, 1 unexpected exception; bad command lines exit
 // with CLI11's codes.
 
 #include <algorithm>
@@ -28,8 +34,10 @@
 #include <cstdint>
 #include <exception>
 #include <filesystem>
+#include <fstream>
 #include <memory>
 #include <optional>
+#include <sstream>
 #include <string>
 #include <thread>
 
@@ -37,7 +45,11 @@
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 
+#include "metrics_runtime.hpp"
 #include "net_runtime.hpp"
+#include "throng/game/director.hpp"
+#include "throng/game/trajectories.hpp"
+#include "throng/record/recording.hpp"
 #include "throng/scene/scene_loader.hpp"
 #include "throng/sim/scene.hpp"
 #include "throng/sim/status.hpp"
@@ -47,7 +59,7 @@
 namespace {
 
 using Clock = std::chrono::steady_clock;
-using throng::sim::AgentKind;
+using throng::game::Director;
 using throng::sim::SceneDesc;
 using throng::sim::TickProfile;
 using throng::sim::World;
@@ -58,6 +70,7 @@ constexpr int kExitSceneError = 2;
 constexpr int kExitWorldError = 3;
 constexpr int kExitNetError = 4;
 constexpr int kExitVisionError = 5;
+constexpr int kExitReplayError = 6;
 
 // Back-to-back ticks allowed before the backlog is dropped: enough to absorb a hiccup (a page
 // fault, a descheduled thread) without a visible jump, few enough to bound the catch-up time.
@@ -77,6 +90,12 @@ struct Options {
   double status_interval = 1.0;  // s of wall time between status lines
   throng::app::NetOptions net;
   throng::app::VisionOptions vision;
+  throng::app::HttpOptions http;
+  std::string mode;                  // --mode: replaces the scene's game mode
+  std::string record;                // --record FILE
+  std::string replay;                // --replay FILE
+  std::string trajectories;          // --trajectories FILE.csv
+  uint32_t trajectory_interval = 6;  // ticks between trajectory rows
 };
 
 // ---- Signals ------------------------------------------------------------------------------
@@ -140,8 +159,23 @@ void add_options(CLI::App& app, Options& options) {
                  "Seconds of wall time between status lines")
       ->check(CLI::Range(0.01, 3600.0))
       ->capture_default_str();
+  app.add_option("--mode", options.mode, "Game mode, replacing the scene's")
+      ->check(CLI::IsMember({"installation", "herding", "evacuation"}));
+  app.add_option("--record", options.record,
+                 "Record the session (scene, every tick's inputs, state hashes) to this file");
+  app.add_option("--replay", options.replay,
+                 "Replay a recording tick for tick (no network, no camera) and check that the "
+                 "world is the same after every tick")
+      ->excludes("--record");
+  app.add_option("--trajectories", options.trajectories,
+                 "Write everyone's trajectory (real and virtual) to this CSV file");
+  app.add_option("--trajectory-interval", options.trajectory_interval,
+                 "Ticks between trajectory rows")
+      ->check(CLI::Range(1u, 1000000u))
+      ->capture_default_str();
   throng::app::add_net_options(app, options.net);
   throng::app::add_vision_options(app, options.vision);
+  throng::app::add_http_options(app, options.http);
 }
 
 void configure_logging(const std::string& level_name) {
@@ -165,7 +199,13 @@ std::optional<std::filesystem::path> resolve_scene_path(const std::string& reque
   return std::nullopt;
 }
 
-std::optional<SceneDesc> load_scene(const std::string& requested) {
+struct LoadedScene {
+  SceneDesc desc;
+  std::string path;
+  std::string text;  // the file as read: recordings carry it
+};
+
+std::optional<LoadedScene> load_scene(const std::string& requested) {
   const auto path = resolve_scene_path(requested);
   if (!path) {
     spdlog::error("scene file not found: {} (looked in the working directory and in {})", requested,
@@ -178,8 +218,28 @@ std::optional<SceneDesc> load_scene(const std::string& requested) {
     spdlog::error("cannot load scene: {}", scene.error().message);
     return std::nullopt;
   }
+  std::ifstream in(*path, std::ios::binary);
+  std::ostringstream text;
+  text << in.rdbuf();
   spdlog::info("scene '{}' loaded from {}", scene->name, path->string());
-  return std::move(*scene);
+  return LoadedScene{std::move(*scene), path->string(), text.str()};
+}
+
+bool apply_mode_option(SceneDesc& scene, const std::string& mode) {
+  if (mode.empty()) return true;
+  for (uint32_t m = 0; m < throng::sim::kGameModeCount; ++m) {
+    const auto gm = static_cast<throng::sim::GameMode>(m);
+    if (mode == throng::sim::mode_name(gm)) {
+      if (gm == throng::sim::GameMode::Evacuation && scene.game.evacuation.exits.empty()) {
+        spdlog::error("--mode evacuation: scene '{}' has no exits (game/evacuation/exits)",
+                      scene.name);
+        return false;
+      }
+      scene.game.mode = gm;
+      return true;
+    }
+  }
+  return false;
 }
 
 // ---- Tick schedule ------------------------------------------------------------------------
@@ -260,18 +320,20 @@ public:
     phase_sum_ += profile;
   }
 
-  void maybe_report(Clock::time_point now, const World& world, const RunTotals& totals,
-                    const throng::net::Server* server, const throng::app::VisionLink* vision) {
-    if (now < next_report_) return;
-    std::string net;
-    if (vision) net += vision->status();
+  // True when a line was printed (the caller refreshes its once-a-second figures then too).
+  template <class VisionText>
+  bool maybe_report(Clock::time_point now, const Director& director, const RunTotals& totals,
+                    const throng::net::Server* server, VisionText&& vision_text) {
+    if (now < next_report_) return false;
+    std::string net = vision_text();
     if (server) {
       const throng::net::Counters c = server->counters();
       net += " | " + throng::app::net_status(c, net_before_, seconds_between(interval_start_, now));
       net_before_ = c;
     }
-    report(now, world, totals, net);
-    reset(now, world.time());
+    report(now, director, totals, net);
+    reset(now, director.world().time());
+    return true;
   }
 
 private:
@@ -285,17 +347,20 @@ private:
     phase_sum_ = {};
   }
 
-  void report(Clock::time_point now, const World& world, const RunTotals& totals,
+  void report(Clock::time_point now, const Director& director, const RunTotals& totals,
               const std::string& net) const {
+    const World& world = director.world();
     const double n = ticks_ > 0 ? static_cast<double>(ticks_) : 1.0;
     const double wall = seconds_between(interval_start_, now);
     const double rtf = wall > 0.0 ? (world.time() - interval_sim_start_) / wall : 0.0;
+    const Director::Census c = director.census();
     spdlog::info(
-        "agents {} (virtual {}, tracked {}, remote {}) | tick {:.3f} ms mean, {:.3f} ms max "
-        "[spawn {:.3f} grid {:.3f} groups {:.3f} forces {:.3f} integrate {:.3f} goals {:.3f}] | "
-        "sim {:.2f} s, wall {:.2f} s, rtf {:.2f} | late {}, dropped {} | threads {}{}",
-        world.size(), world.count(AgentKind::Virtual), world.count(AgentKind::Tracked),
-        world.count(AgentKind::Remote), tick_ms_sum_ / n, tick_ms_max_, phase_sum_.spawn / n,
+        "agents {} (virtual {}, tracked {}, ghosts {}, remote {}) | {}{} | tick {:.3f} ms mean, "
+        "{:.3f} ms max [spawn {:.3f} grid {:.3f} groups {:.3f} forces {:.3f} integrate {:.3f} "
+        "goals {:.3f}] | sim {:.2f} s, wall {:.2f} s, rtf {:.2f} | late {}, dropped {} | threads "
+        "{}{}",
+        world.size(), c.virtual_agents, c.tracked, c.ghosts, c.remote, director.mode_status(),
+        director.paused() ? " (paused)" : "", tick_ms_sum_ / n, tick_ms_max_, phase_sum_.spawn / n,
         phase_sum_.grid / n, phase_sum_.groups / n, phase_sum_.forces / n, phase_sum_.integrate / n,
         phase_sum_.goals / n, world.time(), seconds_between(run_start_, now), rtf, totals.late,
         totals.dropped, world.thread_count(), net);
@@ -313,7 +378,8 @@ private:
   throng::net::Counters net_before_;
 };
 
-void log_summary(const World& world, const RunTotals& totals, double wall_s) {
+void log_summary(const Director& director, const RunTotals& totals, double wall_s) {
+  const World& world = director.world();
   const double mean_ms =
       totals.ticks > 0 ? totals.tick_ms / static_cast<double>(totals.ticks) : 0.0;
   spdlog::info(
@@ -324,6 +390,13 @@ void log_summary(const World& world, const RunTotals& totals, double wall_s) {
   spdlog::info("world: spawned {}, despawned {}, arrived {}, rejected inputs {}, wall clamps {}",
                stats.spawned, stats.despawned, stats.arrived, stats.rejected_inputs,
                stats.wall_clamps);
+  const Director::Census c = director.census();
+  const auto f = director.fusion().stats();
+  spdlog::info(
+      "people: now {} tracked, {} ghosts; appeared {}, ghosted {}, returned {}, removed {}, "
+      "handovers {}, rejected tracks {} | {}",
+      c.tracked, c.ghosts, f.appeared, f.ghosted, f.returned, f.removed, f.handovers, f.rejected,
+      director.mode_summary());
 }
 
 // ---- Main loop ----------------------------------------------------------------------------
@@ -334,14 +407,46 @@ bool limits_reached(const Options& options, const RunTotals& totals, Clock::time
   return false;
 }
 
-RunTotals run_loop(World& world, const Options& options, throng::app::Net* net,
-                   throng::app::VisionLink* vision) {
+// What the loop drives besides the director; any of them may be absent.
+struct Attachments {
+  throng::app::Net* net = nullptr;
+  throng::app::VisionLink* vision = nullptr;
+  throng::app::RemoteTracks* remote = nullptr;
+  throng::app::ServerMetrics* metrics = nullptr;
+  throng::record::Recorder* recorder = nullptr;
+  throng::game::TrajectoryWriter* trajectories = nullptr;
+};
+
+void deliver(throng::game::Outbox outbox, throng::net::Server& server) {
+  for (const auto& e : outbox.events) server.publish_event(e);
+  for (const auto& [session, result] : outbox.results) server.send_operator_result(session, result);
+  for (const auto& [session, wire] : outbox.leaders) server.assign_leader(session, wire);
+}
+
+void update_metrics(throng::app::ServerMetrics& metrics, const Director& director,
+                    const Attachments& a) {
+  if (a.net) metrics.update_net(a.net->server->counters());
+  if (a.vision) {
+    for (const auto& cam : a.vision->cameras()) {
+      metrics.update_camera(cam.name, throng::app::camera_figures(cam.stats));
+    }
+  }
+  std::vector<std::string> reasons;
+  if (director.paused()) reasons.emplace_back("paused by an operator");
+  if (director.census().ghosts > 0) {
+    reasons.push_back(std::to_string(director.census().ghosts) + " tracked people are ghosts");
+  }
+  metrics.set_health_reasons(std::move(reasons));
+}
+
+RunTotals run_loop(Director& director, const Options& options, const Attachments& a) {
   const Clock::time_point start = Clock::now();
-  TickSchedule schedule{start, world.scene().sim.dt};
+  TickSchedule schedule{start, director.world().scene().sim.dt};
   StatusReporter reporter{start, options.status_interval};
   const Clock::duration late_tolerance = schedule.tolerance(kLateToleranceTicks);
   RunTotals totals;
   int burst = 0;  // ticks run back-to-back since the last sleep
+  std::vector<throng::net::Command> commands;
 
   while (!stop_requested() && !limits_reached(options, totals, start)) {
     bool late = false;
@@ -359,6 +464,7 @@ RunTotals run_loop(World& world, const Options& options, throng::app::Net* net,
         spdlog::debug("{:.1f} ms behind after {} catch-up ticks: dropping {} ticks",
                       ms_between(deadline, now), burst, dropped);
         totals.dropped += dropped;
+        if (a.metrics) a.metrics->add_dropped_ticks(dropped);
         burst = 0;
         continue;
       }
@@ -367,27 +473,64 @@ RunTotals run_loop(World& world, const Options& options, throng::app::Net* net,
     }
 
     const Clock::time_point tick_start = Clock::now();
-    if (net) {
-      net->bridge->apply(net->server->take_commands(), *net->server);
-      net->bridge->before_step();
+    const uint64_t now_us = unix_us_now();
+    commands.clear();
+    if (a.net) {
+      for (auto& c : a.net->server->take_commands()) {
+        if (auto* tracks = std::get_if<throng::net::TracksReceived>(&c)) {
+          if (a.remote)
+            a.remote->receive(tracks->session, tracks->tracks, tracks->received_unix_us);
+          continue;
+        }
+        commands.push_back(std::move(c));
+      }
     }
-    if (vision) vision->ingest(world);
-    if (!net || !net->bridge->paused()) world.step();
-    if (net && net->bridge->wire_tick() % net->ticks_per_snapshot == 0) {
-      auto view = net->bridge->snapshot();
-      const uint32_t tick = view->tick;
-      net->server->publish(throng::net::Frame{tick, unix_us_now(), std::move(view)});
+    throng::fusion::TickTracks tracks;
+    if (a.vision) a.vision->collect(tracks);
+    if (a.remote) a.remote->collect(tracks, now_us);
+    const uint64_t index = director.ticks();
+    director.tick(commands, tracks);
+    if (a.recorder) {
+      if (auto st = a.recorder->write({index, {commands, tracks}, director.state_hash()});
+          !st.ok()) {
+        spdlog::error("{} (recording stops, the session goes on)", st.message);
+      }
+    }
+    if (a.trajectories && index % options.trajectory_interval == 0) a.trajectories->write(director);
+    if (a.net) {
+      deliver(director.take_outbox(), *a.net->server);
+      if (director.wire_tick() % a.net->ticks_per_snapshot == 0) {
+        auto view = director.snapshot();
+        const uint32_t tick = view->tick;
+        a.net->server->publish(throng::net::Frame{tick, unix_us_now(), std::move(view)});
+      }
+    } else {
+      (void)director.take_outbox();
     }
     const Clock::time_point tick_end = Clock::now();
     const double tick_ms = ms_between(tick_start, tick_end);
-    if (net) net->server->record_tick(tick_ms, late);
+    if (a.net) a.net->server->record_tick(tick_ms, late);
+    if (a.metrics) {
+      const Director::Census c = director.census();
+      a.metrics->update_tick(tick_ms / 1000.0, late);
+      a.metrics->update_world(c.virtual_agents, c.tracked, c.remote, c.ghosts,
+                              director.world().time());
+    }
 
     schedule.advance();
     ++burst;
     ++totals.ticks;
     totals.tick_ms += tick_ms;
-    reporter.record_tick(tick_ms, world.profile());
-    reporter.maybe_report(tick_end, world, totals, net ? net->server.get() : nullptr, vision);
+    reporter.record_tick(tick_ms, director.world().profile());
+    const auto vision_text = [&] {
+      return throng::app::vision_status(a.vision, a.remote, director.fusion().people().size(),
+                                        director.census().ghosts);
+    };
+    if (reporter.maybe_report(tick_end, director, totals, a.net ? a.net->server.get() : nullptr,
+                              vision_text) &&
+        a.metrics) {
+      update_metrics(*a.metrics, director, a);
+    }
   }
 
   if (stop_requested()) {
@@ -396,50 +539,163 @@ RunTotals run_loop(World& world, const Options& options, throng::app::Net* net,
   return totals;
 }
 
-int run(const Options& options) {
-  const auto scene = load_scene(options.scene);
-  if (!scene) return kExitSceneError;
+// ---- Replay -------------------------------------------------------------------------------
 
-  auto world = World::create(*scene, throng::sim::WorldOptions{options.threads});
-  if (!world) {
-    spdlog::error("cannot create the world: {}", world.error().message);
+int run_replay(const Options& options) {
+  auto player = throng::record::Player::open(options.replay);
+  if (!player) {
+    spdlog::error("{}", player.error().message);
+    return kExitReplayError;
+  }
+  auto scene = throng::scene::parse_scene((*player)->scene_json(), (*player)->scene_source());
+  if (!scene) {
+    spdlog::error("recording {}: its scene does not load: {}", options.replay,
+                  scene.error().message);
+    return kExitSceneError;
+  }
+  auto director = Director::create(*scene, throng::game::DirectorOptions{options.threads});
+  if (!director) {
+    spdlog::error("cannot create the world: {}", director.error().message);
     return kExitWorldError;
   }
-  const double dt = world->scene().sim.dt;
+  std::unique_ptr<throng::game::TrajectoryWriter> trajectories;
+  if (!options.trajectories.empty()) {
+    auto t = throng::game::TrajectoryWriter::create(options.trajectories);
+    if (!t) {
+      spdlog::error("{}", t.error().message);
+      return kExitReplayError;
+    }
+    trajectories = std::move(*t);
+  }
+  spdlog::info("replaying {} (scene '{}' from {}), {} threads", options.replay, scene->name,
+               (*player)->scene_source(), (*director)->world().thread_count());
+  const Clock::time_point start = Clock::now();
+  uint64_t ticks = 0;
+  while (auto record = (*player)->next()) {
+    if (stop_requested() || (options.ticks > 0 && ticks >= options.ticks)) break;
+    if (record->tick != ticks) {
+      spdlog::error("recording {}: tick {} follows tick {}", options.replay, record->tick, ticks);
+      return kExitReplayError;
+    }
+    (*director)->tick(record->inputs.commands, record->inputs.tracks);
+    (void)(*director)->take_outbox();
+    if (trajectories && ticks % options.trajectory_interval == 0) trajectories->write(**director);
+    const uint64_t hash = (*director)->state_hash();
+    if (hash != record->state_hash) {
+      spdlog::error("replay diverged at tick {}: recorded state hash {:016x}, replayed {:016x}",
+                    ticks, record->state_hash, hash);
+      return kExitReplayError;
+    }
+    ++ticks;
+  }
+  if (!(*player)->error().empty()) {
+    spdlog::error("{}", (*player)->error());
+    return kExitReplayError;
+  }
+  const double wall_s = seconds_between(start, Clock::now());
+  spdlog::info("replay: {} ticks reproduced, every state hash equal (final {:016x}), {:.3f} s",
+               ticks, (*director)->state_hash(), wall_s);
+  RunTotals totals;
+  totals.ticks = ticks;
+  log_summary(**director, totals, wall_s);
+  return kExitOk;
+}
+
+// ---- A live session -----------------------------------------------------------------------
+
+int run(const Options& options) {
+  if (!options.replay.empty()) return run_replay(options);
+  auto scene = load_scene(options.scene);
+  if (!scene) return kExitSceneError;
+  if (!apply_mode_option(scene->desc, options.mode)) return kExitSceneError;
+
+  auto director = Director::create(scene->desc, throng::game::DirectorOptions{options.threads});
+  if (!director) {
+    spdlog::error("cannot create the world: {}", director.error().message);
+    return kExitWorldError;
+  }
+  const World& world = (*director)->world();
+  const double dt = world.scene().sim.dt;
   if (!(dt > 0.0) || !std::isfinite(dt)) {  // the schedule divides by dt
-    spdlog::error("cannot run scene '{}': timestep {} s is not a positive number", scene->name, dt);
+    spdlog::error("cannot run scene '{}': timestep {} s is not a positive number", scene->desc.name,
+                  dt);
     return kExitWorldError;
   }
 
   std::unique_ptr<throng::app::Net> net;
   if (options.net.enabled) {
-    auto started = throng::app::start_net(*world, options.net);
+    auto started = throng::app::start_net(scene->desc, options.net);
     if (!started) {
       spdlog::error("cannot start the network: {}", started.error().message);
       return kExitNetError;
     }
     net = std::move(*started);
-    spdlog::info("listening on {}:{} (tcp+udp), {} snapshots/s, budget {} kbit/s per client{}{}",
+    spdlog::info("listening on {}:{} (tcp+udp), {} snapshots/s, budget {} kbit/s per client{}{}{}",
                  options.net.bind, net->server->port(), options.net.snapshot_rate,
                  options.net.budget_kbps, options.net.encrypt ? ", encrypted" : "",
-                 options.net.operator_secret.empty() ? "" : ", operators admitted");
+                 options.net.operator_secret.empty() ? "" : ", operators admitted",
+                 options.net.vision_secret.empty() ? "" : ", remote vision admitted");
   }
 
-  auto vision = throng::app::VisionLink::start(*scene, options.vision);
+  auto vision = throng::app::VisionLink::start(scene->desc, options.vision);
   if (!vision) {
     spdlog::error("cannot start vision: {}", vision.error().message);
     return kExitVisionError;
   }
+  throng::app::RemoteTracks remote;
 
-  spdlog::info("running: {} agents, dt {:.5f} s ({:.1f} Hz), {} threads, {}", world->size(), dt,
-               1.0 / dt, world->thread_count(),
+  throng::app::ServerMetrics metrics;
+  if (options.http.enabled()) {
+    if (auto st = metrics.start_http(options.http); !st.ok()) {
+      spdlog::error("cannot start http: {}", st.message);
+      return kExitNetError;
+    }
+  }
+
+  std::unique_ptr<throng::record::Recorder> recorder;
+  if (!options.record.empty()) {
+    auto r = throng::record::Recorder::create(options.record, scene->path, scene->text);
+    if (!r) {
+      spdlog::error("{}", r.error().message);
+      return kExitReplayError;
+    }
+    recorder = std::move(*r);
+    spdlog::info("recording to {}", options.record);
+  }
+  std::unique_ptr<throng::game::TrajectoryWriter> trajectories;
+  if (!options.trajectories.empty()) {
+    auto t = throng::game::TrajectoryWriter::create(options.trajectories);
+    if (!t) {
+      spdlog::error("{}", t.error().message);
+      return kExitReplayError;
+    }
+    trajectories = std::move(*t);
+  }
+
+  spdlog::info("running: {} agents, dt {:.5f} s ({:.1f} Hz), {} threads, mode {}, {}", world.size(),
+               dt, 1.0 / dt, world.thread_count(), throng::sim::mode_name(scene->desc.game.mode),
                options.as_fast_as_possible ? "as fast as possible" : "real time");
+  Attachments a;
+  a.net = net.get();
+  a.vision = vision->get();
+  a.remote = &remote;
+  a.metrics = &metrics;
+  a.recorder = recorder.get();
+  a.trajectories = trajectories.get();
   const Clock::time_point start = Clock::now();
-  const RunTotals totals = run_loop(*world, options, net.get(), vision->get());
+  const RunTotals totals = run_loop(**director, options, a);
   const double wall_s = seconds_between(start, Clock::now());
-  log_summary(*world, totals, wall_s);
+  log_summary(**director, totals, wall_s);
   if (net) {
     spdlog::info("net: {}", throng::app::net_status(net->server->counters(), {}, wall_s));
+  }
+  if (recorder) {
+    if (auto st = recorder->finish((*director)->state_hash()); !st.ok()) {
+      spdlog::error("{}", st.message);
+      return kExitReplayError;
+    }
+    spdlog::info("recorded {} ticks ({} bytes) to {}; replay: throng-server --replay {}",
+                 recorder->ticks(), recorder->bytes(), options.record, options.record);
   }
   return kExitOk;
 }

@@ -31,7 +31,7 @@ void add_net_options(CLI::App& app, NetOptions& o) {
       ->capture_default_str();
 }
 
-sim::Result<std::unique_ptr<Net>> start_net(sim::World& world, const NetOptions& o) {
+sim::Result<std::unique_ptr<Net>> start_net(const sim::SceneDesc& scene, const NetOptions& o) {
   net::ServerConfig config;
   config.bind_address = o.bind;
   config.port = o.port;
@@ -41,12 +41,11 @@ sim::Result<std::unique_ptr<Net>> start_net(sim::World& world, const NetOptions&
   config.encrypt = o.encrypt;
   config.operator_secret = o.operator_secret;
   config.vision_secret = o.vision_secret;
-  const auto quant = net::quantization_for(world.scene());
-  auto server = net::Server::start(config, net::describe_scene(world.scene()), quant);
+  const auto quant = net::quantization_for(scene);
+  auto server = net::Server::start(config, net::describe_scene(scene), quant);
   if (!server) return server.error();
   auto out = std::make_unique<Net>();
   out->server = std::move(*server);
-  out->bridge = std::make_unique<net::WorldBridge>(world);
   out->ticks_per_snapshot = quant.tick_rate / o.snapshot_rate;
   return out;
 }

@@ -10,7 +10,7 @@
 
 #include "throng/net/server.hpp"
 #include "throng/net/world_bridge.hpp"
-#include "throng/sim/world.hpp"
+#include "throng/sim/scene.hpp"
 
 namespace throng::app {
 
@@ -28,15 +28,14 @@ struct NetOptions {
 
 void add_net_options(CLI::App& app, NetOptions& options);
 
-// The running network layer and the bridge from the world to it.
+// The running network layer (the director owns the bridge from the world to it).
 struct Net {
   std::unique_ptr<net::Server> server;
-  std::unique_ptr<net::WorldBridge> bridge;
   uint32_t ticks_per_snapshot = 1;
 };
 
 // Binds and starts; the error names the address and the reason.
-sim::Result<std::unique_ptr<Net>> start_net(sim::World& world, const NetOptions& options);
+sim::Result<std::unique_ptr<Net>> start_net(const sim::SceneDesc& scene, const NetOptions& options);
 
 // "clients 3 (streaming 3) | out 1234.5 kbit/s | encodes 30, cache hits 60 | net 0.42 ms/snapshot
 // | drops bad_mac 2"

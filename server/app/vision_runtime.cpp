@@ -8,22 +8,13 @@
 
 namespace throng::app {
 
-namespace {
-
-// A track's position is extrapolated from its velocity by its age, up to this long: beyond it
-// the person has more likely turned than walked on in a straight line.
-constexpr double kMaxExtrapolationS = 0.3;
-// A camera whose newest track set is older than this has stopped; its people leave the world.
-constexpr double kStaleTracksS = 2.0;
-
-}  // namespace
-
 void add_vision_options(CLI::App& app, VisionOptions& options) {
   app.add_flag(
       "--no-vision", [&options](int64_t) { options.enabled = false; },
       "Do not run the scene's cameras");
   app.add_option("--camera", options.camera,
-                 "Camera source URI (v4l2:, file:, images:, synthetic:), replacing the scene's");
+                 "Camera source URI (v4l2:, file:, images:, synthetic:), replacing the scene's; "
+                 "'none' runs without a camera");
   app.add_option("--camera-file", options.camera_file,
                  "Camera file (image -> floor calibration) for --camera");
   app.add_option("--vision-config", options.config, "Vision configuration JSON for --camera");
@@ -31,7 +22,7 @@ void add_vision_options(CLI::App& app, VisionOptions& options) {
 
 sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc& scene,
                                                            const VisionOptions& options) {
-  if (!options.enabled) return std::unique_ptr<VisionLink>();
+  if (!options.enabled || options.camera == "none") return std::unique_ptr<VisionLink>();
   std::vector<sim::CameraDesc> cameras = scene.cameras;
   if (!options.camera.empty()) {
     cameras = {sim::CameraDesc{options.camera, options.camera_file, options.config}};
@@ -39,7 +30,8 @@ sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc&
   if (cameras.empty()) return std::unique_ptr<VisionLink>();
 
   auto link = std::make_unique<VisionLink>();
-  for (const sim::CameraDesc& desc : cameras) {
+  for (size_t k = 0; k < cameras.size(); ++k) {
+    const sim::CameraDesc& desc = cameras[k];
     vision::RunnerOptions ro;
     ro.source = desc.source;
     if (!desc.camera_file.empty()) ro.camera_file = desc.camera_file;
@@ -57,60 +49,119 @@ sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc&
                                 "camera " + desc.source + ": " + runner.error().message);
     }
     spdlog::info("vision: camera {} running", desc.source);
-    link->cameras_.push_back(Camera{desc.source, std::move(*runner), {}});
+    // Names are unique even when two cameras share a source string.
+    Camera cam;
+    cam.name = fmt::format("camera{}:{}", k, desc.source);
+    cam.runner = std::move(*runner);
+    link->cameras_.push_back(std::move(cam));
   }
   return link;
 }
 
-void VisionLink::ingest(sim::World& world) {
+namespace {
+
+fusion::TrackState to_fusion(vision::TrackState s) {
+  switch (s) {
+    case vision::TrackState::Tentative:
+      return fusion::TrackState::Tentative;
+    case vision::TrackState::Confirmed:
+      return fusion::TrackState::Confirmed;
+    case vision::TrackState::Lost:
+      return fusion::TrackState::Lost;
+  }
+  return fusion::TrackState::Tentative;
+}
+
+fusion::TrackState to_fusion(protocol::TrackState s) {
+  return static_cast<fusion::TrackState>(static_cast<uint8_t>(s));  // same values (SPEC §3.10)
+}
+
+}  // namespace
+
+void VisionLink::collect(fusion::TickTracks& out) {
   for (Camera& cam : cameras_) {
     const vision::VisionRunner::Published published = cam.runner->latest_published();
-    const auto& latest = published.tracks;
-    const double age = published.age_s;
-    const bool stale = !latest || age > kStaleTracksS;
-    std::unordered_map<uint32_t, sim::AgentId> kept;
-    if (!stale) {
-      const double ahead = std::clamp(age, 0.0, kMaxExtrapolationS);
-      for (const vision::Track& t : latest->tracks) {
-        if (t.state == vision::TrackState::Tentative) continue;
-        const sim::Vec2 velocity{t.velocity.x, t.velocity.y};
-        const sim::Vec2 position{static_cast<float>(t.floor.x + t.velocity.x * ahead),
-                                 static_cast<float>(t.floor.y + t.velocity.y * ahead)};
-        auto it = cam.agents.find(t.id);
-        if (it != cam.agents.end() && world.alive(it->second)) {
-          if (world.set_external_state(it->second, position, velocity)) {
-            kept.emplace(t.id, it->second);
-            cam.agents.erase(it);
-          }
-          continue;  // refused (left the scene): removed below with the others
-        }
-        if (t.state != vision::TrackState::Confirmed) continue;  // a lost track is not born
-        sim::AgentSpawn spawn;
-        spawn.position = position;
-        spawn.velocity = velocity;
-        spawn.kind = sim::AgentKind::Tracked;
-        if (auto id = world.spawn(spawn)) kept.emplace(t.id, *id);
+    if (!published.tracks) continue;
+    if (published.tracks != cam.converted_from) {
+      cam.converted_from = published.tracks;
+      cam.converted.camera = cam.name;
+      cam.converted.sequence = static_cast<uint32_t>(published.tracks->frame_index);
+      cam.converted.tracks.clear();
+      for (const vision::Track& t : published.tracks->tracks) {
+        cam.converted.tracks.push_back(fusion::TrackObs{t.id, to_fusion(t.state), t.floor.x,
+                                                        t.floor.y, t.velocity.x, t.velocity.y});
       }
     }
-    for (const auto& [track, agent] : cam.agents) {
-      if (world.alive(agent)) (void)world.despawn(agent);
-    }
-    cam.agents = std::move(kept);
+    cam.converted.age_s = published.age_s;
+    out.cameras.push_back(cam.converted);
   }
 }
 
-std::string VisionLink::status() const {
-  std::string out;
-  for (const Camera& cam : cameras_) {
-    const vision::RunnerStats s = cam.runner->stats();
-    if (!s.connected && s.frames == 0) {
-      out += fmt::format(" | vision {}: waiting ({})", cam.name, s.last_error);
+std::vector<VisionLink::CameraStatus> VisionLink::cameras() const {
+  std::vector<CameraStatus> out;
+  for (const Camera& cam : cameras_) out.push_back({cam.name, cam.runner->stats()});
+  return out;
+}
+
+void RemoteTracks::receive(uint32_t session, const protocol::TrackSet& set,
+                           uint64_t received_unix_us) {
+  ++received_;
+  // Keyed by the camera's name alone: a throng-vision that reconnects (a new session) is
+  // still the same camera to fusion, which sees its restarted sequence and re-associates.
+  (void)session;
+  const std::string name = "remote:" + set.camera;
+  if (!sets_.contains(name) && sets_.size() >= kMaxRemoteCameras) {
+    ++refused_;
+    return;
+  }
+  Entry& e = sets_[name];
+  e.set.camera = name;
+  e.set.sequence = set.sequence;
+  e.set.tracks.clear();
+  for (const protocol::TrackInfo& t : set.tracks) {
+    e.set.tracks.push_back(fusion::TrackObs{t.id, to_fusion(t.state), t.x, t.y, t.vx, t.vy});
+  }
+  e.received_unix_us = received_unix_us;
+  const double delay =
+      (static_cast<double>(received_unix_us) - static_cast<double>(set.capture_unix_us)) * 1e-6;
+  e.delay_s = std::clamp(std::isfinite(delay) ? delay : 0.0, 0.0, kMaxRemoteDelayS);
+}
+
+void RemoteTracks::collect(fusion::TickTracks& out, uint64_t now_unix_us) {
+  for (auto it = sets_.begin(); it != sets_.end();) {
+    const Entry& e = it->second;
+    const double since =
+        (static_cast<double>(now_unix_us) - static_cast<double>(e.received_unix_us)) * 1e-6;
+    if (since > kForgetAfterS) {  // long gone: fusion has timed its people out already
+      it = sets_.erase(it);
       continue;
     }
-    out += fmt::format(" | vision {:.1f} fps, {} tracked, {:.2f} ms/frame{}{}", s.fps,
-                       cam.agents.size(), s.times.total, s.connected ? "" : ", camera lost",
-                       s.bad_frames > 0 ? fmt::format(", {} bad frames", s.bad_frames) : "");
+    ++it;
+    fusion::TrackSet set = e.set;
+    set.age_s = std::max(0.0, since) + e.delay_s;
+    out.cameras.push_back(std::move(set));
   }
+}
+
+std::string vision_status(const VisionLink* link, const RemoteTracks* remote, size_t people,
+                          size_t ghosts) {
+  std::string out;
+  if (link) {
+    for (const VisionLink::CameraStatus& cam : link->cameras()) {
+      const vision::RunnerStats& s = cam.stats;
+      if (!s.connected && s.frames == 0) {
+        out += fmt::format(" | vision {}: waiting ({})", cam.name, s.last_error);
+        continue;
+      }
+      out += fmt::format(" | vision {:.1f} fps, {} confirmed, {:.2f} ms/frame{}{}", s.fps,
+                         s.confirmed_tracks, s.times.total, s.connected ? "" : ", camera lost",
+                         s.bad_frames > 0 ? fmt::format(", {} bad frames", s.bad_frames) : "");
+    }
+  }
+  if (remote && remote->camera_count() > 0) {
+    out += fmt::format(" | remote cameras {}, {} sets", remote->camera_count(), remote->received());
+  }
+  if (!out.empty() || people > 0) out += fmt::format(" | people {} ({} ghosts)", people, ghosts);
   return out;
 }
 

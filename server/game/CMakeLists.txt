@@ -15,3 +15,16 @@ target_include_directories(throng_game PUBLIC include PRIVATE src)
 target_link_libraries(throng_game PUBLIC throng::sim)
 throng_target_defaults(throng_game)
 throng_deterministic_fp(throng_game)
+
+# throng_director: the show on the simulation thread (director.hpp): players' and operators'
+# commands, fusion, teams, the mode's rules and the world's step; and the trajectory CSV.
+add_library(throng_director
+  src/director.cpp
+  src/remote_players.cpp
+  src/trajectories.cpp
+)
+add_library(throng::director ALIAS throng_director)
+target_include_directories(throng_director PUBLIC include)
+target_link_libraries(throng_director PUBLIC throng::game throng::fusion throng::net throng::scene
+                                             throng::protocol spdlog::spdlog)
+throng_target_defaults(throng_director)

@@ -19,6 +19,7 @@
 #include <boost/asio/io_context.hpp>
 
 #include "support/scene_builder.hpp"
+#include "throng/game/director.hpp"
 #include "throng/net/server.hpp"
 #include "throng/net/world_bridge.hpp"
 #include "throng/protocol/snapshot.hpp"
@@ -55,7 +56,7 @@ public:
 
   // Null (and `error` set) if the world or the server cannot start.
   static std::unique_ptr<SimServer> start(const Options& o, std::string& error) {
-    auto world = sim::World::create(yard_scene(o.agents), sim::WorldOptions{1});
+    auto world = game::Director::create(yard_scene(o.agents), game::DirectorOptions{1});
     if (!world) {
       error = world.error().message;
       return nullptr;
@@ -114,8 +115,10 @@ private:
   };
   static constexpr size_t kKeepRecords = 600;  // 20 s of snapshots at 30 Hz
 
-  explicit SimServer(sim::World world)
-      : world_(std::move(world)), bridge_(world_), quant_(net::quantization_for(world_.scene())) {}
+  explicit SimServer(std::unique_ptr<game::Director> director)
+      : director_(std::move(director)),
+        world_(director_->world()),
+        quant_(net::quantization_for(world_.scene())) {}
 
   void run() {
     using Clock = std::chrono::steady_clock;
@@ -125,10 +128,12 @@ private:
     while (!stop_) {
       const auto start = Clock::now();
       const bool late = start - deadline > dt / 4;
-      bridge_.apply(server_->take_commands(), *server_);
-      bridge_.before_step();
-      if (!bridge_.paused()) world_.step();
-      if (bridge_.wire_tick() % ticks_per_snapshot_ == 0) publish();
+      director_->tick(server_->take_commands(), {});
+      game::Outbox out = director_->take_outbox();
+      for (const auto& e : out.events) server_->publish_event(e);
+      for (const auto& [session, r] : out.results) server_->send_operator_result(session, r);
+      for (const auto& [session, wire] : out.leaders) server_->assign_leader(session, wire);
+      if (director_->wire_tick() % ticks_per_snapshot_ == 0) publish();
       server_->record_tick(std::chrono::duration<double, std::milli>(Clock::now() - start).count(),
                            late);
       deadline += dt;
@@ -139,13 +144,13 @@ private:
   }
 
   void publish() {
-    auto view = bridge_.snapshot();
+    auto view = director_->snapshot();
     Record r;
     r.view = view;
     const auto px = world_.pos_x(), py = world_.pos_y();
     r.truth.reserve(world_.size());
     for (size_t i = 0; i < world_.size(); ++i)
-      r.truth.push_back({bridge_.wire_id(world_.id_at(i)), px[i], py[i]});
+      r.truth.push_back({director_->bridge().wire_id(world_.id_at(i)), px[i], py[i]});
     std::sort(r.truth.begin(), r.truth.end(),
               [](const TruthAgent& a, const TruthAgent& b) { return a.id < b.id; });
     const uint32_t tick = view->tick;
@@ -159,8 +164,8 @@ private:
     server_->publish(net::Frame{tick, static_cast<uint64_t>(us.count()), std::move(view)});
   }
 
-  sim::World world_;
-  net::WorldBridge bridge_;
+  std::unique_ptr<game::Director> director_;
+  sim::World& world_;
   protocol::Quantization quant_;
   std::unique_ptr<net::Server> server_;
   uint32_t ticks_per_snapshot_ = 2;

@@ -1,6 +1,7 @@
-// The server's world side and its snapshot economics: WorldBridge (stable wire ids, players'
-// leaders and teams, operator commands), the encoding cache (one encode per baseline, not per
-// client), interest management and the bandwidth budget. Servers on 127.0.0.1, port 0.
+// The server's world side and its snapshot economics: WorldBridge (stable wire ids, headings;
+// players and operators are the director's, tests/integration/director_net_test.cpp), the encoding
+// cache (one encode per baseline, not per client), interest management and the bandwidth budget.
+// Servers on 127.0.0.1, port 0.
 
 #include <gtest/gtest.h>
 
@@ -119,122 +120,6 @@ TEST(WorldBridgeTest, StoppedAgentsKeepTheirHeading) {
   ASSERT_EQ(still->vx, 0);
   ASSERT_EQ(still->vy, 0);
   EXPECT_EQ(still->heading, north);
-}
-
-TEST(WorldBridgeTest, PlayersGetALeaderAndATeamAndSteerOnlyTheirOwn) {
-  const auto scene = walking_scene(0);  // nobody else to push the leaders around
-  auto world = sim::World::create(scene, {2});
-  ASSERT_TRUE(world.ok());
-  auto server = start_server(scene);
-  ASSERT_TRUE(server);
-  net::WorldBridge bridge(*world);
-  const size_t before = world->size();
-
-  // A real player over TCP: its PlayerJoined comes from take_commands(), its LeaderAssigned
-  // goes back over the wire.
-  RawClient player(server->port(), net::quantization_for(scene));
-  ASSERT_TRUE(player.hello(Role::Player).welcome);
-  std::vector<net::Command> cmds;
-  const auto until = Clock::now() + 3s;
-  while (cmds.empty() && Clock::now() < until) {
-    cmds = server->take_commands();
-    std::this_thread::sleep_for(2ms);
-  }
-  ASSERT_EQ(cmds.size(), 1u);
-  ASSERT_TRUE(std::holds_alternative<net::PlayerJoined>(cmds[0]));
-  const uint32_t a = player.session();
-  const uint32_t b = a + 1;  // a second player, joined directly
-  cmds.push_back(net::PlayerJoined{b, "b"});
-  bridge.apply(std::move(cmds), *server);
-  EXPECT_EQ(world->size(), before + 2 * 4);  // leader + 3 followers each
-  EXPECT_EQ(bridge.player_count(), 2u);
-  const auto event = player.tcp.wait_for<protocol::Event>(3000ms);
-  ASSERT_TRUE(event);
-  EXPECT_EQ(event->kind, protocol::EventKind::LeaderAssigned);
-  ASSERT_TRUE(bridge.leader_wire_id(a));
-  EXPECT_EQ(event->agent_id, *bridge.leader_wire_id(a));
-
-  const uint32_t la = *bridge.leader_wire_id(a), lb = *bridge.leader_wire_id(b);
-  auto view = bridge.snapshot();
-  const auto* leader_a = find(*view, la);
-  const auto* leader_b = find(*view, lb);
-  ASSERT_TRUE(leader_a && leader_b);
-  EXPECT_EQ(leader_a->flags & (protocol::kFlagPlayer | protocol::kFlagLeader),
-            protocol::kFlagPlayer | protocol::kFlagLeader);
-  EXPECT_NE(leader_a->team, 0);
-  EXPECT_NE(leader_a->team, leader_b->team);
-  EXPECT_EQ(std::count_if(view->agents.begin(), view->agents.end(),
-                          [&](const auto& x) { return x.team == leader_a->team; }),
-            4);
-  EXPECT_EQ(std::count_if(view->agents.begin(), view->agents.end(),
-                          [](const auto& x) { return (x.flags & protocol::kFlagPlayer) != 0; }),
-            2);
-
-  // Player a pushes away from b for four seconds; b gives no input. (The simulator's group
-  // gaze force brakes a virtual leader whose team trails it, to about 0.25 m/s with three
-  // followers; alone it walks at 1.5 m/s. Hence the modest distance asked for here.)
-  const auto q = net::quantization_for(scene);
-  const float ax0 = q.x_of(*leader_a), ay0 = q.y_of(*leader_a);
-  const float bx0 = q.x_of(*leader_b), by0 = q.y_of(*leader_b);
-  float dx = ax0 - bx0, dy = ay0 - by0;
-  const float dl = std::max(1e-3f, std::hypot(dx, dy));
-  dx /= dl;
-  dy /= dl;
-  const auto in =
-      protocol::ClientInput{static_cast<int16_t>(dx * 32000), static_cast<int16_t>(dy * 32000), 0};
-  bridge.apply({net::PlayerInput{a, in}}, *server);
-  for (int t = 0; t < 240; ++t) {
-    bridge.before_step();
-    world->step();
-  }
-  view = bridge.snapshot();
-  leader_a = find(*view, la);
-  leader_b = find(*view, lb);
-  const float a_along = (q.x_of(*leader_a) - ax0) * dx + (q.y_of(*leader_a) - ay0) * dy;
-  const float b_moved = std::hypot(q.x_of(*leader_b) - bx0, q.y_of(*leader_b) - by0);
-  EXPECT_GT(a_along, 0.6f) << "the steered leader did not walk where it was told";
-  EXPECT_LT(b_moved, 0.3f) << "the other player's leader moved";
-
-  // Leaving despawns the whole team.
-  bridge.apply({net::PlayerLeft{b}}, *server);
-  EXPECT_EQ(world->size(), before + 4);
-  EXPECT_FALSE(find(*bridge.snapshot(), lb));
-  EXPECT_FALSE(bridge.leader_wire_id(b));
-}
-
-TEST(WorldBridgeTest, OperatorCommands) {
-  const auto scene = walking_scene(20);
-  auto world = sim::World::create(scene, {1});
-  ASSERT_TRUE(world.ok());
-  auto server = start_server(scene);
-  ASSERT_TRUE(server);
-  net::WorldBridge bridge(*world);
-  const auto op = [&](protocol::OperatorOp o, int32_t arg = 0, float x = 0, float y = 0) {
-    protocol::OperatorCommand c;
-    c.op = o;
-    c.arg = arg;
-    c.x = x;
-    c.y = y;
-    bridge.apply({net::OperatorRequest{1, c}}, *server);
-  };
-  op(protocol::OperatorOp::Pause);
-  EXPECT_TRUE(bridge.paused());
-  const uint32_t t0 = bridge.wire_tick();
-  bridge.before_step();  // paused: the world does not step, the wire tick still advances
-  EXPECT_EQ(bridge.wire_tick(), t0 + 1);
-  op(protocol::OperatorOp::Resume);
-  EXPECT_FALSE(bridge.paused());
-  const size_t n = world->size();
-  op(protocol::OperatorOp::SpawnAgents, 25, 20, 15);
-  EXPECT_EQ(world->size(), n + 25);
-  op(protocol::OperatorOp::SpawnAgents, 5, 500, 15);  // outside the scene: refused
-  EXPECT_EQ(world->size(), n + 25);
-  const uint32_t victim = bridge.snapshot()->agents.front().id;
-  op(protocol::OperatorOp::DespawnAgent, static_cast<int32_t>(victim));
-  EXPECT_EQ(world->size(), n + 24);
-  EXPECT_FALSE(find(*bridge.snapshot(), victim));
-  op(protocol::OperatorOp::SetMode, 3);
-  EXPECT_EQ(bridge.mode(), 3);
 }
 
 // ---- Encoding cache
@@ -509,8 +394,7 @@ TEST(PipelineTest, ClientDecodesTheWorldExactly) {
   std::thread sim([&] {
     auto next = Clock::now();
     while (!stop) {
-      bridge.apply(server->take_commands(), *server);
-      bridge.before_step();
+      (void)server->take_commands();  // a spectator sends none that the world takes
       world->step();
       if (bridge.wire_tick() % 2 == 0) {
         auto v = bridge.snapshot();

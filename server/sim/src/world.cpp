@@ -1354,6 +1354,13 @@ std::optional<Vec2> World::velocity(AgentId id) const {
 size_t World::count(AgentKind k) const {
   return static_cast<size_t>(std::count(impl_->kind.begin(), impl_->kind.end(), k));
 }
+bool World::path_clear(Vec2 a, Vec2 b) const {
+  const WallArrays& w = impl_->walls;
+  for (size_t k = 0; k < w.size(); ++k) {
+    if (segments_intersect(a, b, {w.ax[k], w.ay[k]}, {w.bx[k], w.by[k]})) return false;
+  }
+  return true;
+}
 uint64_t World::state_hash() const {
   return impl_->hash();
 }

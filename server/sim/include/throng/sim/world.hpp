@@ -147,6 +147,9 @@ public:
   [[nodiscard]] std::optional<Vec2> position(AgentId id) const;
   [[nodiscard]] std::optional<Vec2> velocity(AgentId id) const;
   [[nodiscard]] size_t count(AgentKind kind) const;
+  // True when the straight move from a to b crosses no wall (kinematic agents, such as remote
+  // players' leaders, use it to stop at walls as the integrator does). O(walls).
+  [[nodiscard]] bool path_clear(Vec2 a, Vec2 b) const;
 
   // FNV-1a over every live agent's id, position and velocity bits, in slot order (so it does
   // not depend on the array order). Equal hashes: equal worlds.
