@@ -132,6 +132,29 @@ TEST(FusionGhost, GhostMinSpeedIsAFloorOnTheWalkingSpeed) {
   EXPECT_FLOAT_EQ(*r.world.desired_speed(r.fusion.people()[0].agent), 0.8f);
 }
 
+// A ghost is an ordinary social-force agent: it walks round someone standing in its way.
+TEST(FusionGhost, GhostEvadesAStandingAgent) {
+  GhostRun r(fusion_scene());
+  sim::AgentSpawn obstacle;
+  obstacle.position = {8.0f, 6.2f};
+  obstacle.radius = 0.3f;
+  ASSERT_TRUE(r.world.spawn(obstacle).ok());  // no plan: stands
+  r.cam.publish(0, {track(1, {4, 6}, {1.2f, 0})});
+  float closest = 1e9f;
+  for (int i = 0; i < 7 * 60; ++i) {
+    r.tick();
+    const auto& p = r.fusion.people()[0];
+    if (!p.ghost) continue;
+    closest = std::min(closest, dist(*r.world.position(p.agent), obstacle.position));
+  }
+  const auto& p = r.fusion.people()[0];
+  ASSERT_TRUE(p.ghost);
+  EXPECT_GT(r.world.position(p.agent)->x, 10.0f);  // got past it
+  // Walking straight on it would pass 0.2 m from its centre; the social force keeps it off
+  // (about 0.46 m: bodies of 0.3 + 0.3 m overlap a little, as in any dense crowd).
+  EXPECT_GT(closest, 0.35f);
+}
+
 // Walking at a wall, the ghost is held by the wall force and its bounded target: it stays in.
 TEST(FusionGhost, GhostStopsAtTheWall) {
   GhostRun r(fusion_scene());
