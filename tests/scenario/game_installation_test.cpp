@@ -117,3 +117,31 @@ TEST(GameInstallation, EvadeKeepsTheCrowdAway) {
   RecordProperty("crowding_with", std::to_string(with));
   std::printf("mean agents within 2.5 m: without evade %.3f, with %.3f\n", without, with);
 }
+
+namespace {
+
+// State hash after every tick: a visitor stands (curious gather), then walks off; evade alike.
+std::vector<uint64_t> hashes(sim::Reaction reaction) {
+  const sim::SceneDesc s = installation(reaction);
+  World w = make_world(s);
+  Teams teams(s.game.teams);
+  Modes modes(s.game);
+  Walker visitor{spawn_external(w, {12, 12}), {12, 12}, {}, 1.2f};
+  std::vector<uint64_t> out;
+  for (uint64_t k = 0; k < ticks_for(w, 8.0); ++k) {
+    if (k == ticks_for(w, 5.0)) visitor.waypoints = {{20, 20}};
+    tick(w, teams, &modes, {&visitor});
+    out.push_back(w.state_hash());
+  }
+  return out;
+}
+
+}  // namespace
+
+TEST(GameInstallation, SameInputsSameWorldEveryTick) {
+  for (const sim::Reaction r : {sim::Reaction::Curious, sim::Reaction::Evade}) {
+    const std::vector<uint64_t> a = hashes(r), b = hashes(r);
+    ASSERT_EQ(a.size(), b.size());
+    for (size_t k = 0; k < a.size(); ++k) ASSERT_EQ(a[k], b[k]) << k;
+  }
+}
