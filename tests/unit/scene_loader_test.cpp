@@ -825,6 +825,25 @@ std::vector<Broken> broken_cases() {
        "/field_resolution", "100000000 cells"},
       {"bounds_too_large", R"({"bounds": {"min": [0, 0], "max": [100000, 100000]}})", "/bounds",
        "neighbour grid"},
+      // Fusion and game sections
+      {"game_unknown_mode", B(R"("game": {"mode": "party"})"), "/game/mode", "unknown mode"},
+      {"game_evacuation_without_exits", B(R"("game": {"mode": "evacuation"})"), "/game/mode",
+       "needs exits"},
+      {"game_unknown_exit", B(kGP + R"(, "game": {"evacuation": {"exits": ["gg"]}})"),
+       "/game/evacuation/exits/0", R"(did you mean "g")"},
+      {"game_exit_twice", B(kGP + R"(, "game": {"evacuation": {"exits": ["g", "g"]}})"),
+       "/game/evacuation/exits/1", "listed twice"},
+      {"game_team_too_large", B(R"("game": {"teams": {"size": 16}})"), "/game/teams/size", "<= 15"},
+      {"game_unknown_team_plan", B(kGP + R"(, "game": {"teams": {"plan": "q"}})"),
+       "/game/teams/plan", "plan"},
+      {"game_zone_outside",
+       B(R"("game": {"herding": {"zones": [{"name": "z", "rect": {"min": [8, 8], "max": [12, 12]}}]}})"),
+       "/game/herding/zones/0/rect", "outside the scene bounds"},
+      {"game_unknown_reaction", B(R"("game": {"installation": {"reaction": "flee"}})"),
+       "/game/installation/reaction", "unknown reaction"},
+      {"fusion_unknown_key", B(R"("fusion": {"ghost_timeut": 3})"), "/fusion/ghost_timeut",
+       R"(did you mean "ghost_timeout")"},
+      {"fusion_negative_late", B(R"("fusion": {"late": 0})"), "/fusion/late", "> 0"},
   };
 }
 
@@ -862,6 +881,56 @@ TEST(SceneLoader, BrokenCasesHaveValidNeighbours) {
   ASSERT_TRUE(walls.ok()) << walls.error().message;
   auto syntax = parse_scene("{\n  " + std::string(kBounds) + "\n}", "valid.json");
   ASSERT_TRUE(syntax.ok()) << syntax.error().message;
+}
+
+TEST(SceneLoader, ReadsFusionAndGame) {
+  auto r = parse_with_bounds(R"("goals": [{"name": "out", "rect": {"min": [0, 4], "max": [1, 6]}},
+                                            {"name": "door", "rect": {"min": [9, 4], "max": [10, 6]}}],
+      "plans": [{"name": "p", "goals": ["out"]}],
+      "fusion": {"late": 0.25, "ghost_timeout": 3, "merge": 0.5, "ghost_horizon": 1.5},
+      "game": {"mode": "evacuation", "teams": {"size": 2, "disband_delay": 1, "plan": "p"},
+               "players": {"max_speed": 2, "max_accel": 3},
+               "installation": {"reaction": "evade", "evade_radius": 2},
+               "herding": {"zones": [{"name": "pen", "circle": {"center": [5, 5], "radius": 1}, "team": 2}],
+                           "round_seconds": 30, "rounds": 2, "target_score": 5},
+               "evacuation": {"exits": ["door", "out"], "report_interval": 0.5}})");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  EXPECT_FLOAT_EQ(r->fusion.late_s, 0.25f);
+  EXPECT_FLOAT_EQ(r->fusion.ghost_timeout_s, 3.0f);
+  EXPECT_FLOAT_EQ(r->fusion.merge_m, 0.5f);
+  EXPECT_FLOAT_EQ(r->fusion.ghost_horizon_s, 1.5f);
+  const throng::sim::GameDesc& g = r->game;
+  EXPECT_EQ(g.mode, throng::sim::GameMode::Evacuation);
+  EXPECT_EQ(g.teams.size, 2u);
+  EXPECT_EQ(g.teams.plan, 0u);
+  EXPECT_FLOAT_EQ(g.players.max_speed, 2.0f);
+  EXPECT_EQ(g.installation.reaction, throng::sim::Reaction::Evade);
+  ASSERT_EQ(g.herding.zones.size(), 1u);
+  EXPECT_EQ(g.herding.zones[0].team, 2);
+  EXPECT_TRUE(g.herding.zones[0].area.is_circle());
+  EXPECT_EQ(g.herding.rounds, 2u);
+  // Each exit gets a sink plan of its own, after the scene's plans.
+  ASSERT_EQ(g.evacuation.exits.size(), 2u);
+  EXPECT_EQ(g.evacuation.exits[0], 1u);  // "door"
+  ASSERT_EQ(r->plans.size(), 3u);
+  const auto& plan = r->plans[g.evacuation.exit_plans[0]];
+  EXPECT_EQ(plan.name, "evacuate door");
+  EXPECT_EQ(plan.end, throng::sim::PlanEnd::Sink);
+  EXPECT_EQ(plan.goals, std::vector<uint32_t>{1u});
+}
+
+TEST(SceneLoader, ForceParametersBySceneName) {
+  throng::sim::ForceParams f;
+  EXPECT_TRUE(throng::scene::set_force_param(f, "A", 1234.0).ok());
+  EXPECT_FLOAT_EQ(f.A, 1234.0f);
+  EXPECT_TRUE(throng::scene::set_force_param(f, "sliding_fix", 0.0).ok());
+  EXPECT_FALSE(f.sliding_fix);
+  const auto bad = throng::scene::set_force_param(f, "tau", -1.0);
+  EXPECT_FALSE(bad.ok());
+  EXPECT_FLOAT_EQ(f.tau, throng::sim::ForceParams{}.tau);  // unchanged
+  const auto unknown = throng::scene::set_force_param(f, "gravity", 9.8);
+  EXPECT_EQ(unknown.code, throng::sim::ErrorCode::NotFound);
+  EXPECT_NE(unknown.message.find("beta1"), std::string::npos) << unknown.message;
 }
 
 // The example in docs/scenes.md (its first json block) is a valid scene.

@@ -491,9 +491,10 @@ private:
   // ---- fusion and game (docs/game.md) ---------------------------------------------------------
   void parse_fusion(const json& j, const std::string& path) {
     sim::FusionDesc& f = scene_.fusion;
-    const Object o(j, path,
-                   {"max_extrapolation", "late", "ghost_timeout", "reassociate",
-                    "reassociate_growth", "merge", "merge_speed", "ghost_min_speed"});
+    const Object o(
+        j, path,
+        {"max_extrapolation", "late", "ghost_timeout", "reassociate", "reassociate_growth", "merge",
+         "merge_speed", "ghost_min_speed", "ghost_horizon", "max_correction"});
     const auto num = [&](std::string_view key, float& out, const Range& range) {
       if (const json* v = o.find(key)) out = read_float(*v, o.path(key), range);
     };
@@ -505,6 +506,8 @@ private:
     num("merge", f.merge_m, closed(0, 5));
     num("merge_speed", f.merge_speed_mps, closed(0, 10));
     num("ghost_min_speed", f.ghost_min_speed, closed(0, 3));
+    num("ghost_horizon", f.ghost_horizon_s, left_open(0, 10));
+    num("max_correction", f.max_correction_mps, left_open(0, 20));
   }
 
   void parse_game(const json& j, const std::string& path) {
