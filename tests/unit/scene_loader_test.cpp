@@ -291,7 +291,8 @@ TEST(ShippedScenes, PlazaIsTheSeedSetup) {
     EXPECT_EQ(sp.groups.weights, (std::vector<float>{0.5f, 0.3f, 0.2f})) << sp.name;
     EXPECT_EQ(s.plans[sp.plan].name, "wander");
   }
-  ASSERT_EQ(s.plans.size(), 1u);
+  // The scene's one plan, then one sink plan per evacuation exit (made by the loader).
+  ASSERT_EQ(s.plans.size(), 1u + s.game.evacuation.exits.size());
   const auto& wander = s.plans[0];
   EXPECT_EQ(wander.order, PlanOrder::Random);
   EXPECT_EQ(wander.end, PlanEnd::Loop);
@@ -331,6 +332,15 @@ TEST(ShippedScenes, PlazaIsTheSeedSetup) {
     EXPECT_FALSE(reach.reaches(reach.flood(sp.area), mid)) << sp.name;
   }
   EXPECT_GE(s.walls.size(), 4u + 8u + 2u * 4u);  // boundary, fountain, at least two rects
+
+  // The show: the synthetic camera with 12 people (and the lights off and on once), the
+  // installation mode, and what the other modes need (pens, exits).
+  ASSERT_EQ(s.cameras.size(), 1u);
+  EXPECT_NE(s.cameras[0].source.find("synthetic:people=12"), std::string::npos);
+  EXPECT_NE(s.cameras[0].source.find("lights=off@"), std::string::npos);
+  EXPECT_EQ(s.game.mode, throng::sim::GameMode::Installation);
+  EXPECT_GE(s.game.herding.zones.size(), 2u);
+  EXPECT_EQ(s.game.evacuation.exits.size(), 4u);
 }
 
 TEST(ShippedScenes, CorridorIsBidirectional) {
