@@ -95,7 +95,7 @@ struct Event {  // server → client, reliable
   EventKind kind = EventKind::Notice;
   uint32_t tick = 0;
   uint32_t agent_id = 0;
-  int32_t value = 0;  // team for Score, mode for ModeChange, see EventKind
+  int32_t value = 0;  // score for Score (agent_id: the team), mode for ModeChange: SPEC.md §3.5
   std::string text;
 };
 
