@@ -13,3 +13,8 @@ throng_test(throng_ops_tests LABEL integration
 target_include_directories(throng_ops_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/app
                            ${PROJECT_SOURCE_DIR}/server/vision/include)
 target_include_directories(throng_ops_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+# GCC 12 with the sanitizers reports -Wmaybe-uninitialized inside Beast's response parser
+# (a boost::optional in basic_parser.hpp), a known false positive in the clients' code here.
+if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")
+  target_compile_options(throng_ops_tests PRIVATE -Wno-maybe-uninitialized)
+endif()
