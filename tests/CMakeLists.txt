@@ -36,6 +36,7 @@ if(THRONG_BUILD_TESTS)
   include(ops.cmake)       # metrics registry, HTTP server, /metrics and /health
   include(fusion.cmake)    # camera tracks -> tracked agents and ghosts, multi-camera fusion
   include(game.cmake)      # teams of leaders, game modes (installation, herding, evacuation)
+  include(director.cmake)  # the director: the whole show through Director::tick
   include(client.cmake)    # client library, bots, loopback and lossy-relay integration
   # vision: each part of server/vision keeps its tests in tests/vision/*.cmake
   file(GLOB vision_test_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vision/*.cmake)
