@@ -843,7 +843,8 @@ std::vector<Broken> broken_cases() {
        "/game/evacuation/exits/0", R"(did you mean "g")"},
       {"game_exit_twice", B(kGP + R"(, "game": {"evacuation": {"exits": ["g", "g"]}})"),
        "/game/evacuation/exits/1", "listed twice"},
-      {"game_team_too_large", B(R"("game": {"teams": {"size": 16}})"), "/game/teams/size", "<= 15"},
+      {"game_team_too_large", B(R"("game": {"teams": {"size": 16}})"), "/game/teams/size",
+       "must be in [0, 15]"},
       {"game_unknown_team_plan", B(kGP + R"(, "game": {"teams": {"plan": "q"}})"),
        "/game/teams/plan", "plan"},
       {"game_zone_outside",
@@ -853,7 +854,7 @@ std::vector<Broken> broken_cases() {
        "/game/installation/reaction", "unknown reaction"},
       {"fusion_unknown_key", B(R"("fusion": {"ghost_timeut": 3})"), "/fusion/ghost_timeut",
        R"(did you mean "ghost_timeout")"},
-      {"fusion_negative_late", B(R"("fusion": {"late": 0})"), "/fusion/late", "> 0"},
+      {"fusion_negative_late", B(R"("fusion": {"late": 0})"), "/fusion/late", "must be in (0, 60]"},
   };
 }
 
