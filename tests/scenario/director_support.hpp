@@ -53,11 +53,13 @@ struct Show {
 // as the server hands it to the director at `tick` (same sequence, growing age, until the
 // next publish). A failed camera stops publishing.
 struct Camera {
-  std::string name = "cam";
-  double dt = 1.0 / 60.0;
+  std::string name;
+  double dt;
   uint32_t sequence = 0;
   uint64_t captured_tick = 0;
   std::vector<fusion::TrackObs> tracks;
+
+  Camera(std::string n, double tick_dt) : name(std::move(n)), dt(tick_dt) {}
 
   void publish(uint64_t tick, std::vector<fusion::TrackObs> t) {
     ++sequence;
