@@ -44,6 +44,7 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
+#include <nlohmann/json.hpp>
 
 #include "metrics_runtime.hpp"
 #include "net_runtime.hpp"
@@ -225,8 +226,14 @@ std::optional<LoadedScene> load_scene(const std::string& requested) {
   return LoadedScene{std::move(*scene), path->string(), text.str()};
 }
 
-bool apply_mode_option(SceneDesc& scene, const std::string& mode) {
+// --mode replaces the scene's mode; the recording must say so too, or its replay would play
+// the file's mode. The scene text was parsed once already, so it is valid JSON here.
+bool apply_mode_option(LoadedScene& loaded, const std::string& mode) {
   if (mode.empty()) return true;
+  SceneDesc& scene = loaded.desc;
+  nlohmann::json doc = nlohmann::json::parse(loaded.text);
+  doc["game"]["mode"] = mode;
+  loaded.text = doc.dump(2);
   for (uint32_t m = 0; m < throng::sim::kGameModeCount; ++m) {
     const auto gm = static_cast<throng::sim::GameMode>(m);
     if (mode == throng::sim::mode_name(gm)) {
@@ -433,9 +440,6 @@ void update_metrics(throng::app::ServerMetrics& metrics, const Director& directo
   }
   std::vector<std::string> reasons;
   if (director.paused()) reasons.emplace_back("paused by an operator");
-  if (director.census().ghosts > 0) {
-    reasons.push_back(std::to_string(director.census().ghosts) + " tracked people are ghosts");
-  }
   metrics.set_health_reasons(std::move(reasons));
 }
 
@@ -607,7 +611,7 @@ int run(const Options& options) {
   if (!options.replay.empty()) return run_replay(options);
   auto scene = load_scene(options.scene);
   if (!scene) return kExitSceneError;
-  if (!apply_mode_option(scene->desc, options.mode)) return kExitSceneError;
+  if (!apply_mode_option(*scene, options.mode)) return kExitSceneError;
 
   auto director = Director::create(scene->desc, throng::game::DirectorOptions{options.threads});
   if (!director) {
