@@ -4,4 +4,5 @@
 # Scenes are built in code; every test is a few simulated seconds, well under 3 s of wall time.
 throng_test(throng_director_scenario_tests LABEL scenario
   SOURCES scenario/director_herding_test.cpp scenario/director_people_test.cpp
+          scenario/director_show_test.cpp
   LIBS throng::director)
