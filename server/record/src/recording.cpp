@@ -37,6 +37,19 @@ struct Overloaded : F... {
 template <class... F>
 Overloaded(F...) -> Overloaded<F...>;
 
+// CRC-32 (IEEE 802.3, reflected) of a tick body, written after it: a flipped bit in a track's
+// position or a command's value decodes to a well-formed but different record, and a recording
+// is evidence ("the replay equals the session"), so damage must be an error, never other inputs.
+// It detects every error burst up to 32 bits. Bitwise: tick bodies are small.
+uint32_t crc32(std::span<const uint8_t> bytes) {
+  uint32_t crc = 0xffffffffu;
+  for (const uint8_t b : bytes) {
+    crc ^= b;
+    for (int k = 0; k < 8; ++k) crc = (crc >> 1) ^ (0xedb88320u & (0u - (crc & 1u)));
+  }
+  return ~crc;
+}
+
 void f64(ByteWriter& w, double v) {
   w.u64(std::bit_cast<uint64_t>(v));
 }
@@ -260,11 +273,12 @@ Status Recorder::write(const TickRecord& record) {
   if (failed_ || finished_) return Status::success();
   const std::vector<uint8_t> body = encode_tick(record, last_sequence_);
   std::vector<uint8_t> framed;
-  framed.reserve(body.size() + 5);
+  framed.reserve(body.size() + 9);
   ByteWriter w(framed);
   w.u8(kTickRecord);
   w.u32(static_cast<uint32_t>(body.size()));
   w.bytes(body);
+  w.u32(crc32(body));
   ++ticks_;
   last_hash_ = record.state_hash;
   return put(framed);
@@ -346,10 +360,16 @@ std::optional<TickRecord> Player::fail(std::string what) {
 
 std::optional<TickRecord> Player::next() {
   if (ended_ || !error_.empty()) return std::nullopt;
+  const std::streamoff at = in_.tellg();
   uint8_t kind = 0;
   if (!read_le(in_, kind)) return fail("ends without an end record (cut off?)");
   if (kind == kEndRecord) {
     if (!read_le(in_, end_ticks_) || !read_le(in_, end_hash_)) return fail("truncated end record");
+    // A damaged kind byte can turn a tick into a false end: the count tells them apart.
+    if (end_ticks_ != ticks_read_) {
+      return fail("the end record counts " + std::to_string(end_ticks_) +
+                  " ticks, the file holds " + std::to_string(ticks_read_) + " (damaged)");
+    }
     ended_ = true;
     return std::nullopt;
   }
@@ -357,7 +377,13 @@ std::optional<TickRecord> Player::next() {
   uint32_t n = 0;
   if (!read_le(in_, n) || n > kMaxTickBytes) return fail("truncated or oversized tick record");
   std::vector<uint8_t> body(n);
-  if (!read_exact(in_, body.data(), n)) return fail("truncated tick record");
+  uint32_t crc = 0;
+  if (!read_exact(in_, body.data(), n) || !read_le(in_, crc)) return fail("truncated tick record");
+  if (crc != crc32(body)) {
+    return fail("the tick record at byte " + std::to_string(at) +
+                " is damaged (checksum mismatch)");
+  }
+  ++ticks_read_;
   auto rec = decode_tick(body, last_sets_);
   if (!rec) return fail(rec.error().message);
   return std::move(*rec);

@@ -10,7 +10,8 @@
 //
 // Format (little-endian, docs/game.md has the byte layout):
 //   header  "THRONGRC" u16 version u16 0, str scene_source, u32 n + n bytes scene JSON
-//   records u8 kind: 1 tick (u32 length + body), 2 end (u64 ticks, u64 final hash)
+//   records u8 kind: 1 tick (u32 length + body + u32 CRC-32 of the body),
+//           2 end (u64 ticks, u64 final hash)
 // A tick body: u64 tick index, u16 commands, u16 cameras, then each command and camera, then
 // u64 state hash. A camera's tracks are written only when its sequence changes; otherwise the
 // reader repeats the last ones it read for that camera.
@@ -30,7 +31,7 @@
 
 namespace throng::record {
 
-inline constexpr uint16_t kRecordingVersion = 1;
+inline constexpr uint16_t kRecordingVersion = 2;  // 2: tick records carry a CRC-32
 
 // Everything one tick consumed. Commands are in the order they were applied; TracksReceived
 // never appears here (remote track sets arrive as `tracks`).
@@ -101,6 +102,7 @@ private:
   std::map<std::string, fusion::TrackSet, std::less<>> last_sets_;  // per camera
   bool ended_ = false;
   std::string error_;
+  uint64_t ticks_read_ = 0;  // tick records read so far (the end record must agree)
   uint64_t end_ticks_ = 0;
   uint64_t end_hash_ = 0;
 };
