@@ -38,6 +38,7 @@ if(THRONG_BUILD_TESTS)
   include(game.cmake)      # teams of leaders, game modes (installation, herding, evacuation)
   include(director.cmake)  # the director: the whole show through Director::tick
   include(client.cmake)    # client library, bots, loopback and lossy-relay integration
+  include(e2e.cmake)       # recording format; server/vision processes: replay, remote camera
   # vision: each part of server/vision keeps its tests in tests/vision/*.cmake
   file(GLOB vision_test_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vision/*.cmake)
   foreach(part ${vision_test_parts})
