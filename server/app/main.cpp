@@ -628,7 +628,7 @@ int run(const Options& options) {
 
   std::unique_ptr<throng::app::Net> net;
   if (options.net.enabled) {
-    auto started = throng::app::start_net(scene->desc, options.net);
+    auto started = throng::app::start_net(scene->desc, (*director)->scene_info(), options.net);
     if (!started) {
       spdlog::error("cannot start the network: {}", started.error().message);
       return kExitNetError;

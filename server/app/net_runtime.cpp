@@ -31,7 +31,8 @@ void add_net_options(CLI::App& app, NetOptions& o) {
       ->capture_default_str();
 }
 
-sim::Result<std::unique_ptr<Net>> start_net(const sim::SceneDesc& scene, const NetOptions& o) {
+sim::Result<std::unique_ptr<Net>> start_net(const sim::SceneDesc& scene,
+                                            const protocol::SceneInfo& info, const NetOptions& o) {
   net::ServerConfig config;
   config.bind_address = o.bind;
   config.port = o.port;
@@ -42,7 +43,7 @@ sim::Result<std::unique_ptr<Net>> start_net(const sim::SceneDesc& scene, const N
   config.operator_secret = o.operator_secret;
   config.vision_secret = o.vision_secret;
   const auto quant = net::quantization_for(scene);
-  auto server = net::Server::start(config, net::describe_scene(scene), quant);
+  auto server = net::Server::start(config, info, quant);
   if (!server) return server.error();
   auto out = std::make_unique<Net>();
   out->server = std::move(*server);

@@ -35,7 +35,10 @@ struct Net {
 };
 
 // Binds and starts; the error names the address and the reason.
-sim::Result<std::unique_ptr<Net>> start_net(const sim::SceneDesc& scene, const NetOptions& options);
+// `info` is what Welcome tells clients about the scene (the director's scene_info()).
+sim::Result<std::unique_ptr<Net>> start_net(const sim::SceneDesc& scene,
+                                            const protocol::SceneInfo& info,
+                                            const NetOptions& options);
 
 // "clients 3 (streaming 3) | out 1234.5 kbit/s | encodes 30, cache hits 60 | net 0.42 ms/snapshot
 // | drops bad_mac 2"

@@ -225,6 +225,26 @@ TEST(DirectorNetTest, OperatorCommandsAreAppliedOrRefusedWithAReason) {
   EXPECT_EQ(d.resets(), 1u);
 }
 
+// Welcome's scene: the goals and the capture zones (marked), and the whole team palette.
+TEST(DirectorNetTest, SceneInfoListsCaptureZonesAndTheTeamPalette) {
+  auto scene = walking_scene(0);
+  scene.game.herding.zones.push_back({"pen", Area::make_rect({30, 20}, {36, 26}), 0});
+  auto director = game::Director::create(scene, {1});
+  ASSERT_TRUE(director.ok());
+  const protocol::SceneInfo info = (*director)->scene_info();
+  ASSERT_EQ(info.zones.size(), scene.goals.size() + 1);
+  EXPECT_EQ(info.zones.back().name, std::string(game::kCaptureZonePrefix) + "pen");
+  EXPECT_FLOAT_EQ(info.zones.back().min_x, 30.0f);
+  ASSERT_EQ(info.teams.size(), 255u);
+  EXPECT_EQ(info.teams.front().id, 1);
+  EXPECT_EQ(info.teams.front().name, game::team_name(1));
+  EXPECT_NE(info.teams[0].color_rgb, info.teams[1].color_rgb);
+  // It fits a Welcome frame.
+  protocol::Welcome w;
+  w.scene = info;
+  EXPECT_LT(protocol::encode_frame(w).size(), protocol::kMaxFrameBytes);
+}
+
 // Non-operators never reach the director: the network refuses them with a reason.
 TEST(DirectorNetTest, OperatorCommandsFromOtherRolesAreRefused) {
   const auto scene = walking_scene(5);

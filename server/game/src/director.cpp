@@ -426,7 +426,20 @@ std::string Director::mode_summary() const {
 }
 
 protocol::SceneInfo Director::scene_info() const {
-  return net::describe_scene(scene_);
+  protocol::SceneInfo info = net::describe_scene(scene_);
+  // Capture zones after the goals, marked by their prefix, so a client can draw them apart.
+  for (const sim::ZoneDesc& z : modes_.zones()) {
+    const sim::Rect r = z.area.bounds();
+    info.zones.push_back(
+        {std::string(kCaptureZonePrefix) + z.name, r.min.x, r.min.y, r.max.x, r.max.y});
+  }
+  // Every team id a leader can get, with the fixed palette: clients name and paint teams
+  // alike without asking (team ids travel in each agent's state).
+  for (unsigned id = 1; id <= 255; ++id) {
+    const auto t = static_cast<uint8_t>(id);
+    info.teams.push_back({t, team_name(t), team_color(t)});
+  }
+  return info;
 }
 
 }  // namespace throng::game

@@ -21,8 +21,7 @@ protocol::SceneInfo describe_scene(const sim::SceneDesc& scene) {
     const sim::Rect r = g.area.bounds();
     info.zones.push_back({g.name, r.min.x, r.min.y, r.max.x, r.max.y});
   }
-  // Teams are the players' (one each, ids 1..255, handed out as they join): a scene file
-  // declares none, so there is nothing to list here.
+  // Teams and capture zones are the game's: the director adds them (Director::scene_info).
   return info;
 }
 

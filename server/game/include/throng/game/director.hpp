@@ -14,6 +14,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "throng/fusion/fusion.hpp"
@@ -27,6 +28,9 @@
 #include "throng/sim/world.hpp"
 
 namespace throng::game {
+
+// SceneInfo zones that are herding capture zones are named "capture: NAME".
+inline constexpr std::string_view kCaptureZonePrefix = "capture: ";
 
 struct DirectorOptions {
   unsigned threads = 0;  // simulation threads (0: hardware threads)
@@ -74,6 +78,7 @@ public:
     size_t virtual_agents = 0, tracked = 0, remote = 0, ghosts = 0;
   };
   [[nodiscard]] Census census() const;
+  // The scene for Welcome: bounds, walls, goals and capture zones as zones, the team palette.
   [[nodiscard]] protocol::SceneInfo scene_info() const;
   // "mode herding, round 2, 41 s left, scores 1:3 2:5" for the status line.
   [[nodiscard]] std::string mode_status() const;
