@@ -6,3 +6,10 @@
 throng_test(throng_record_unit_tests LABEL unit
   SOURCES unit/record_test.cpp
   LIBS throng::record)
+
+throng_test(throng_server_replay_tests LABEL integration
+  SOURCES integration/server_replay_test.cpp
+  LIBS throng::record throng::net throng::protocol throng::scene throng::sim)
+target_compile_definitions(throng_server_replay_tests PRIVATE
+  THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>")
+add_dependencies(throng_server_replay_tests throng-server)
