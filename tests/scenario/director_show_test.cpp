@@ -14,8 +14,8 @@ using protocol::OperatorOp;
 
 constexpr uint32_t kOperator = 90;
 
-// A 36 x 24 m plaza: 60 agents wandering between four corners, two pens for herding.
-SceneDesc show_scene() {
+// A 36 x 24 m plaza: `crowd` agents wandering between four corners, two pens for herding.
+SceneDesc show_scene(uint32_t crowd) {
   SceneDesc s = walled_scene("director show", {{0, 0}, {36, 24}});
   s.goals.push_back({"sw", Area::make_circle({3, 3}, 1.5f), std::nullopt});
   s.goals.push_back({"se", Area::make_circle({33, 3}, 1.5f), std::nullopt});
@@ -25,7 +25,7 @@ SceneDesc show_scene() {
   sim::GroupSizes groups;
   groups.sizes = {1, 2, 3};
   groups.weights = {0.5f, 0.3f, 0.2f};
-  s.spawners.push_back(make_spawner("floor", Area::make_rect({2, 2}, {34, 22}), 60, groups));
+  s.spawners.push_back(make_spawner("floor", Area::make_rect({2, 2}, {34, 22}), crowd, groups));
   s.game.mode = sim::GameMode::Installation;
   s.game.teams.size = 3;
   s.game.herding.zones.push_back({"pen", Area::make_circle({10, 12}, 2.5f), 0});
@@ -38,7 +38,8 @@ SceneDesc show_scene() {
 
 // The inputs of tick k: players 1 and 2 join at once, steer in circles (player 1 changes its
 // mind every 15 ticks, by `twist`), an operator spawns agents, switches to herding, changes a
-// force parameter and moves a pen, player 2 leaves; a camera tracks two people walking.
+// force parameter, moves a pen and resets the world; player 2 leaves; a camera tracks two
+// people walking.
 struct Script {
   int twist = 0;
   int twist_from = 0;
@@ -75,6 +76,7 @@ struct Script {
           net::OperatorRequest{kOperator, op(4, OperatorOp::MoveZone, 0, {12, 8}, 0, 0, "pen")});
     }
     if (k == 450) c.push_back(net::PlayerLeft{2});
+    if (k == 520) c.push_back(net::OperatorRequest{kOperator, op(5, OperatorOp::Reset)});
     return c;
   }
   fusion::TickTracks tracks(uint64_t k) {
@@ -96,7 +98,9 @@ struct ShowRun {
 };
 
 ShowRun play(unsigned threads, int twist = 0, int twist_from = 0, uint64_t ticks = 600) {
-  Show show(show_scene(), threads);
+  // 1100 agents: enough that the world splits its force and integration phases over both
+  // threads (it keeps small worlds on one).
+  Show show(show_scene(1100), threads);
   EXPECT_TRUE(show.director);
   Script script;
   script.twist = twist;
@@ -119,7 +123,7 @@ TEST(DirectorShow, SameInputsSameWorldEveryTickOnOneAndTwoThreads) {
   ASSERT_EQ(one.hashes.size(), two.hashes.size());
   for (size_t k = 0; k < one.hashes.size(); ++k) ASSERT_EQ(one.hashes[k], two.hashes[k]) << k;
   // Every operator command was carried out (so the script did what it says).
-  EXPECT_EQ(one.results, (std::vector<bool>{true, true, true, true}));
+  EXPECT_EQ(one.results, (std::vector<bool>{true, true, true, true, true}));
   EXPECT_EQ(one.results, two.results);
   EXPECT_EQ(one.events, two.events);
   EXPECT_EQ(one.last_view->agents, two.last_view->agents);
@@ -128,15 +132,14 @@ TEST(DirectorShow, SameInputsSameWorldEveryTickOnOneAndTwoThreads) {
   EXPECT_NE(one.hashes[598], one.hashes[599]);
 
   // Player 1 steering differently from tick 300: the same world up to there, another after.
-  const ShowRun other = play(1, 1, 300);
+  const ShowRun other = play(1, 1, 300, 330);
   for (size_t k = 0; k < 300; ++k) ASSERT_EQ(one.hashes[k], other.hashes[k]) << k;
-  EXPECT_NE(one.hashes[300], other.hashes[300]);
-  EXPECT_NE(one.hashes.back(), other.hashes.back());
+  for (size_t k = 300; k < 330; ++k) EXPECT_NE(one.hashes[k], other.hashes[k]) << k;
 }
 
 // Reset while a player is connected and a camera keeps sending tracks.
 TEST(DirectorShow, OperatorResetMidShowKeepsThePlayerAndRestartsFusion) {
-  SceneDesc scene = show_scene();
+  SceneDesc scene = show_scene(60);
   scene.game.teams.recruit_radius = 0.0f;  // teammates all spawned: the counts are exact
   const size_t crowd = 60;
   Show show(scene);
