@@ -13,3 +13,11 @@ throng_test(throng_server_replay_tests LABEL integration
 target_compile_definitions(throng_server_replay_tests PRIVATE
   THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>")
 add_dependencies(throng_server_replay_tests throng-server)
+
+throng_test(throng_server_fusion_e2e_tests LABEL integration
+  SOURCES integration/server_fusion_e2e_test.cpp
+  LIBS throng::sim)
+target_compile_definitions(throng_server_fusion_e2e_tests PRIVATE
+  THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>"
+  THRONG_VISION_EXE="$<TARGET_FILE:throng-vision>")
+add_dependencies(throng_server_fusion_e2e_tests throng-server throng-vision)
