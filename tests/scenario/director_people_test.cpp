@@ -47,8 +47,13 @@ WalkResult walk(Show& show, const Walk& plan, double seconds) {
   game::Director& d = show.d();
   const SceneDesc& scene = d.world().scene();
   const double dt = scene.sim.dt;
-  const Vec2 v{1.2f, 0.0f};
-  const auto truth = [&](double t) { return Vec2{5.0f + v.x * static_cast<float>(t), 10.0f}; };
+  // 1.2 m/s, then 0.8 m/s from the stall on: the ghost walks on at 1.2 m/s, so the track
+  // comes back about 0.6 m behind it and the agent has to slide back.
+  const auto speed = [&](double t) { return t < plan.stall_from ? 1.2f : 0.8f; };
+  const auto truth = [&](double t) {
+    const double t1 = std::min(t, plan.stall_from);
+    return Vec2{static_cast<float>(5.0 + 1.2 * t1 + 0.8 * (t - t1)), 10.0f};
+  };
   Camera cam{"cam", dt};
   WalkResult r;
   AgentId agent;
@@ -61,7 +66,8 @@ WalkResult walk(Show& show, const Walk& plan, double seconds) {
       if (t >= plan.give_up_at) {
         cam.publish(tick, {});
       } else {
-        cam.publish(tick, {track(t < plan.stall_to ? 7 : plan.returning, truth(t), v)});
+        cam.publish(
+            tick, {track(t < plan.stall_to ? 7 : plan.returning, truth(t), Vec2{speed(t), 0.0f})});
       }
     }
     show.tick({}, cam.at(tick));
@@ -121,10 +127,10 @@ void late_then_back(uint32_t returning) {
   EXPECT_EQ(d.census().tracked, 1u);
   EXPECT_EQ(count_kind(show.events, protocol::EventKind::Ghost), 1u);
   EXPECT_EQ(count_kind(show.events, protocol::EventKind::TrackLost), 0u);
-  // Back on the track: 5 + 1.2 t at the last tick (the set's extrapolation).
+  // Back on the track at the last tick (the set's extrapolation): 5 + 1.2 * 2 + 0.8 (t - 2).
   const Vec2 at = *d.world().position(d.fusion().people()[0].agent);
-  EXPECT_NEAR(at.x, 5.0f + 1.2f * static_cast<float>(d.world().time() - d.world().scene().sim.dt),
-              0.05f);
+  const double t = d.world().time() - d.world().scene().sim.dt;
+  EXPECT_NEAR(at.x, static_cast<float>(5.0 + 2.4 + 0.8 * (t - 2.0)), 0.05f);
 }
 
 TEST(DirectorPeople, GhostKeepsWireIdAndTeamAndReturnsToTheSameTrackWithoutJump) {
