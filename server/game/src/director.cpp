@@ -346,6 +346,9 @@ protocol::OperatorResult Director::reset_world(uint32_t request_id) {
     return r;
   }
   const uint64_t before = world_.tick();
+  // A client sends its stick when it changes: keep it, or the player would stand still.
+  std::vector<std::pair<uint32_t, protocol::ClientInput>> inputs;
+  for (const uint32_t s : sessions_) inputs.emplace_back(s, players_.input(s));
   world_ = std::move(*fresh);
   bridge_->world_rebuilt(before);
   fusion_.forget();
@@ -357,6 +360,7 @@ protocol::OperatorResult Director::reset_world(uint32_t request_id) {
   const std::vector<uint32_t> sessions = std::move(sessions_);
   sessions_.clear();
   for (const uint32_t s : sessions) join(s);
+  for (const auto& [s, in] : inputs) players_.set_input(s, in);
   event(protocol::EventKind::Notice, {}, 0, "world reset");
   r.ok = true;
   r.message = "world reset (" + std::to_string(world_.size()) + " agents)";

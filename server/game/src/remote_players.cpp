@@ -102,6 +102,11 @@ std::optional<sim::AgentId> RemotePlayers::leader(uint32_t session) const {
   return it->second.agent;
 }
 
+protocol::ClientInput RemotePlayers::input(uint32_t session) const {
+  const auto it = players_.find(session);
+  return it == players_.end() ? protocol::ClientInput{} : it->second.input;
+}
+
 bool RemotePlayers::is_player_leader(sim::AgentId agent) const {
   return std::any_of(players_.begin(), players_.end(),
                      [&](const auto& e) { return e.second.agent == agent; });

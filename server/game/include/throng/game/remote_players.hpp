@@ -35,6 +35,7 @@ public:
   [[nodiscard]] size_t size() const { return players_.size(); }
   [[nodiscard]] uint64_t wall_stops() const { return wall_stops_; }
   void forget() { players_.clear(); }  // the world was rebuilt
+  [[nodiscard]] protocol::ClientInput input(uint32_t session) const;
 
 private:
   struct Player {
