@@ -37,6 +37,7 @@ if(THRONG_BUILD_TESTS)
   include(fusion.cmake)    # camera tracks -> tracked agents and ghosts, multi-camera fusion
   include(game.cmake)      # teams of leaders, game modes (installation, herding, evacuation)
   include(director.cmake)  # the director: the whole show through Director::tick
+  include(app.cmake)       # throng-server's own parts: remote cameras
   include(client.cmake)    # client library, bots, loopback and lossy-relay integration
   include(e2e.cmake)       # recording format; server/vision processes: replay, remote camera
   # vision: each part of server/vision keeps its tests in tests/vision/*.cmake

@@ -477,13 +477,15 @@ RunTotals run_loop(Director& director, const Options& options, const Attachments
     }
 
     const Clock::time_point tick_start = Clock::now();
-    const uint64_t now_us = unix_us_now();
+    const double now_s = seconds_between(start, tick_start);
     commands.clear();
     if (a.net) {
       for (auto& c : a.net->server->take_commands()) {
         if (auto* tracks = std::get_if<throng::net::TracksReceived>(&c)) {
-          if (a.remote)
-            a.remote->receive(tracks->session, tracks->tracks, tracks->received_unix_us);
+          // Taken within a tick of its arrival: now is its arrival time to a tick.
+          if (a.remote) {
+            a.remote->receive(tracks->session, tracks->tracks, tracks->received_unix_us, now_s);
+          }
           continue;
         }
         commands.push_back(std::move(c));
@@ -491,7 +493,7 @@ RunTotals run_loop(Director& director, const Options& options, const Attachments
     }
     throng::fusion::TickTracks tracks;
     if (a.vision) a.vision->collect(tracks);
-    if (a.remote) a.remote->collect(tracks, now_us);
+    if (a.remote) a.remote->collect(tracks, now_s);
     const uint64_t index = director.ticks();
     director.tick(commands, tracks);
     if (a.recorder) {

@@ -104,12 +104,9 @@ std::vector<VisionLink::CameraStatus> VisionLink::cameras() const {
 }
 
 void RemoteTracks::receive(uint32_t session, const protocol::TrackSet& set,
-                           uint64_t received_unix_us) {
+                           uint64_t received_unix_us, double now_s) {
   ++received_;
-  // Keyed by the camera's name alone: a throng-vision that reconnects (a new session) is
-  // still the same camera to fusion, which sees its restarted sequence and re-associates.
-  (void)session;
-  const std::string name = "remote:" + set.camera;
+  const std::string name = fmt::format("remote:{}:{}", session, set.camera);
   if (!sets_.contains(name) && sets_.size() >= kMaxRemoteCameras) {
     ++refused_;
     return;
@@ -121,17 +118,29 @@ void RemoteTracks::receive(uint32_t session, const protocol::TrackSet& set,
   for (const protocol::TrackInfo& t : set.tracks) {
     e.set.tracks.push_back(fusion::TrackObs{t.id, to_fusion(t.state), t.x, t.y, t.vx, t.vy});
   }
-  e.received_unix_us = received_unix_us;
-  const double delay =
+  e.arrived_s = now_s;
+  const double lag =
       (static_cast<double>(received_unix_us) - static_cast<double>(set.capture_unix_us)) * 1e-6;
-  e.delay_s = std::clamp(std::isfinite(delay) ? delay : 0.0, 0.0, kMaxRemoteDelayS);
+  if (!std::isfinite(lag)) {
+    e.delay_s = 0;
+    return;
+  }
+  if (!e.has_lag) {
+    e.lag_min_s = lag;
+    e.has_lag = true;
+  } else {
+    // The minimum may creep up as the clocks drift apart; a real jump of the offset is
+    // absorbed at the drift rate, clamped meanwhile.
+    e.lag_min_s = std::min(lag, e.lag_min_s + kLagDriftPerS * std::max(0.0, now_s - e.lag_at_s));
+  }
+  e.lag_at_s = now_s;
+  e.delay_s = std::clamp(lag - e.lag_min_s, 0.0, kMaxRemoteDelayS);
 }
 
-void RemoteTracks::collect(fusion::TickTracks& out, uint64_t now_unix_us) {
+void RemoteTracks::collect(fusion::TickTracks& out, double now_s) {
   for (auto it = sets_.begin(); it != sets_.end();) {
     const Entry& e = it->second;
-    const double since =
-        (static_cast<double>(now_unix_us) - static_cast<double>(e.received_unix_us)) * 1e-6;
+    const double since = now_s - e.arrived_s;
     if (since > kForgetAfterS) {  // long gone: fusion has timed its people out already
       it = sets_.erase(it);
       continue;

@@ -5,9 +5,12 @@
 // fusion (server/fusion) to map onto the world.
 //
 // Ages: a local camera's set is as old as the time since its runner published it. A remote
-// set is as old as the time since it arrived plus the delay the sender reports (arrival minus
-// capture, clamped to 0..kMaxRemoteDelayS): the two hosts' clocks need not agree, and a bad
-// clock must not make live data look late or late data look live.
+// set is as old as the time since it arrived (steady clock) plus how much later than usual it
+// arrived: arrival minus capture is the network delay plus the two hosts' clock offset, which
+// is unknown; its running minimum (allowed to creep up by kLagDriftPerS, for clocks that
+// drift) stands for the offset, and only the excess over it, clamped to kMaxRemoteDelayS,
+// counts. So a vision host whose clock is minutes off still delivers live data, and a set
+// held up in the network still looks as old as it is.
 
 #include <cstdint>
 #include <map>
@@ -61,16 +64,22 @@ private:
   std::vector<Camera> cameras_;
 };
 
-// Remote cameras: the newest TrackSet of each (vision session, camera).
+// Remote cameras: the newest TrackSet of each (vision session, camera). A camera is named by
+// its session too ("remote:SESSION:CAMERA"): two vision hosts that both call their camera
+// v4l2:/dev/video0 are two cameras. A host that reconnects is a new camera to fusion, which
+// re-associates its people by position (docs/fusion.md).
 class RemoteTracks {
 public:
-  static constexpr double kMaxRemoteDelayS = 0.5;
-  static constexpr double kForgetAfterS = 600.0;
+  static constexpr double kMaxRemoteDelayS = 0.25;
+  static constexpr double kLagDriftPerS = 1e-3;
+  static constexpr double kForgetAfterS = 60.0;  // past fusion's ghost timeout
   static constexpr size_t kMaxRemoteCameras = 64;
 
-  void receive(uint32_t session, const protocol::TrackSet& set, uint64_t received_unix_us);
-  // Appends each remote camera's newest set, aged to `now_unix_us`.
-  void collect(fusion::TickTracks& out, uint64_t now_unix_us);
+  // `now_s`: the server's steady clock, in seconds (any origin, the same as collect's).
+  void receive(uint32_t session, const protocol::TrackSet& set, uint64_t received_unix_us,
+               double now_s);
+  // Appends each remote camera's newest set, aged to `now_s`.
+  void collect(fusion::TickTracks& out, double now_s);
   [[nodiscard]] size_t camera_count() const { return sets_.size(); }
   [[nodiscard]] uint64_t received() const { return received_; }
   [[nodiscard]] uint64_t refused() const { return refused_; }  // over kMaxRemoteCameras
@@ -78,10 +87,13 @@ public:
 private:
   struct Entry {
     fusion::TrackSet set;
-    uint64_t received_unix_us = 0;
-    double delay_s = 0;
+    double arrived_s = 0;  // steady clock
+    double delay_s = 0;    // how much later than the best seen it arrived
+    double lag_min_s = 0;  // running minimum of arrival minus capture (Unix clocks)
+    double lag_at_s = 0;   // when lag_min_s was last updated
+    bool has_lag = false;
   };
-  std::map<std::string, Entry> sets_;  // by fusion camera name "remote:<camera>"
+  std::map<std::string, Entry> sets_;  // by fusion camera name
   uint64_t received_ = 0;
   uint64_t refused_ = 0;
 };

@@ -225,6 +225,46 @@ TEST(DirectorNetTest, OperatorCommandsAreAppliedOrRefusedWithAReason) {
   EXPECT_EQ(d.resets(), 1u);
 }
 
+// Wire ids follow from the inputs alone, not from when snapshots were taken: an operator's
+// DespawnAgent names an agent by the id a client saw, and a replay (which takes no snapshots)
+// must remove the same agent.
+TEST(DirectorNetTest, WireIdsDoNotDependOnSnapshots) {
+  const auto scene = walking_scene(50);
+  auto live = game::Director::create(scene, {1});
+  auto replay = game::Director::create(scene, {1});
+  ASSERT_TRUE(live.ok() && replay.ok());
+  std::vector<net::Command> spawn{net::OperatorRequest{1, {}}};
+  auto& op = std::get<net::OperatorRequest>(spawn[0]).command;
+  op.request_id = 1;
+  op.op = OperatorOp::SpawnAgents;
+  op.arg = 20;
+  op.x = 20;
+  op.y = 15;
+  (*live)->tick(spawn, {});
+  (*replay)->tick(spawn, {});
+  (void)(*live)->take_outbox();
+  (void)(*replay)->take_outbox();
+  uint32_t victim = 0;
+  for (int t = 0; t < 30; ++t) {
+    if (t % 3 == 0) victim = (*live)->snapshot()->agents.back().id;  // only live clients look
+    (*live)->tick({}, {});
+    (*replay)->tick({}, {});
+  }
+  protocol::OperatorCommand despawn;
+  despawn.request_id = 2;
+  despawn.op = OperatorOp::DespawnAgent;
+  despawn.arg = static_cast<int32_t>(victim);
+  (*live)->tick({net::OperatorRequest{1, despawn}}, {});
+  (*replay)->tick({net::OperatorRequest{1, despawn}}, {});
+  const auto a = (*live)->take_outbox(), b = (*replay)->take_outbox();
+  ASSERT_EQ(a.results.size(), 1u);
+  ASSERT_EQ(b.results.size(), 1u);
+  EXPECT_TRUE(a.results[0].second.ok) << a.results[0].second.message;
+  EXPECT_EQ(b.results[0].second.ok, a.results[0].second.ok);
+  EXPECT_EQ((*replay)->state_hash(), (*live)->state_hash());
+  EXPECT_EQ((*replay)->world().size(), (*live)->world().size());
+}
+
 // Welcome's scene: the goals and the capture zones (marked), and the whole team palette.
 TEST(DirectorNetTest, SceneInfoListsCaptureZonesAndTheTeamPalette) {
   auto scene = walking_scene(0);

@@ -174,13 +174,17 @@ TEST(DirectorPeople, GhostThatNeverReturnsTimesOutAndItsTeamDisbands) {
   };
   ASSERT_EQ(r.member_wires.size(), scene.game.teams.size);
   const std::vector<int> still(r.member_wires.size(), r.team);
-  const std::vector<int> crowd(r.member_wires.size(), 0);
   show.tick();
   EXPECT_EQ(wire_teams(), still);
   for (int k = 0; k < static_cast<int>((scene.game.teams.disband_delay_s + 0.2) / scene.sim.dt);
        ++k)
     show.tick();
-  EXPECT_EQ(wire_teams(), crowd) << "the team went back into the crowd, every member alive";
+  // Recruited teammates go back to the crowd (team 0); any the team had to spawn leave with
+  // it (-1: not on the wire any more).
+  const std::vector<int> after = wire_teams();
+  for (const int t : after) EXPECT_TRUE(t == 0 || t == -1) << t;
+  EXPECT_GE(std::count(after.begin(), after.end(), 0), 1)
+      << "the recruited teammates went back into the crowd";
   EXPECT_FALSE(d.teams().find(r.team));
 }
 

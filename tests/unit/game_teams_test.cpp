@@ -122,9 +122,13 @@ TEST(GameTeams, AddAndRemoveAreIdempotent) {
 TEST(GameTeams, DisbandsAfterTheDelayIntoTheCrowd) {
   World w = make_world(room(30, 30));
   const AgentId leader = spawn_external(w, {10, 10});
+  const AgentId free1 = spawn_virtual(w, {12, 10});  // recruited; the third is spawned
+  const AgentId free2 = spawn_virtual(w, {10, 12});
   Teams teams(desc(3));
   const uint8_t id = *teams.add_leader(w, leader);
   const std::vector<AgentId> members = teams.teams()[0].members;
+  const std::vector<AgentId> made = teams.teams()[0].made;
+  ASSERT_EQ(made.size(), 1u);
   const sim::GroupId g = *w.group_of(leader);
   teams.remove_leader(w, leader);
   for (uint64_t k = 0; k < ticks_for(w, 1.9); ++k) tick(w, teams, nullptr);
@@ -133,8 +137,10 @@ TEST(GameTeams, DisbandsAfterTheDelayIntoTheCrowd) {
   for (uint64_t k = 0; k < ticks_for(w, 0.2); ++k) tick(w, teams, nullptr);
   EXPECT_TRUE(teams.teams().empty());
   EXPECT_FALSE(teams.team_of(leader).has_value());
+  // The recruited go back to the crowd, each on its own; the one the team spawned leaves with
+  // it (a long show must not grow the crowd with every visitor).
   std::set<sim::GroupId> groups;
-  for (const AgentId m : members) {
+  for (const AgentId m : {free1, free2}) {
     EXPECT_FALSE(teams.team_of(m).has_value());
     const sim::GroupId mg = *w.group_of(m);
     EXPECT_NE(mg, g);
@@ -142,7 +148,8 @@ TEST(GameTeams, DisbandsAfterTheDelayIntoTheCrowd) {
     EXPECT_FALSE(w.group_leader(mg).has_value());
     groups.insert(mg);
   }
-  EXPECT_EQ(groups.size(), members.size());  // each on its own
+  EXPECT_EQ(groups.size(), 2u);  // each on its own
+  EXPECT_FALSE(w.alive(made[0]));
   EXPECT_FALSE(teams.find(id));
 }
 

@@ -326,6 +326,10 @@ void Fusion::update(sim::World& world, const TickTracks& input) {
     }
     for (const Cand& c : cands) {
       if (c.used || c.state != TrackState::Confirmed) continue;
+      if (people_.size() >= desc_.max_people) {
+        ++stats_.rejected;
+        continue;
+      }
       sim::AgentSpawn spawn;
       spawn.position = c.p;
       spawn.velocity = c.v;

@@ -24,9 +24,10 @@ using protocol::OperatorOp;
 using sim::Vec2;
 
 constexpr int32_t kMaxSpawnPerCommand = 1000;
-constexpr float kBoundsInset = 0.05f;     // m: spawns stay inside the bounds
-constexpr float kSpawnDensity = 2.0f;     // agents per m² of a default spawn disc
-constexpr float kMaxAreaRadius = 100.0f;  // m: operator discs at most this large
+constexpr size_t kMaxOperatorWorld = 1'000'000;  // operators' spawns stop at this many agents
+constexpr float kBoundsInset = 0.05f;            // m: spawns stay inside the bounds
+constexpr float kSpawnDensity = 2.0f;            // agents per m² of a default spawn disc
+constexpr float kMaxAreaRadius = 100.0f;         // m: operator discs at most this large
 
 template <class... F>
 struct Overloaded : F... {
@@ -117,6 +118,7 @@ void Director::tick(const std::vector<net::Command>& commands, const fusion::Tic
   for (const net::Command& c : commands) apply(c);
   if (paused_) {
     bridge_->paused_tick();
+    bridge_->assign_ids();
     return;
   }
   players_.step(world_);
@@ -130,6 +132,9 @@ void Director::tick(const std::vector<net::Command>& commands, const fusion::Tic
   }
   on_game_events(modes_.update(world_, teams_, visitors));
   world_.step();
+  // Wire ids are handed out here, every tick in array order, not when a snapshot first asks:
+  // then they depend on the inputs only, and an operator's command naming one replays.
+  bridge_->assign_ids();
 }
 
 void Director::apply(const net::Command& command) {
@@ -242,8 +247,10 @@ protocol::OperatorResult Director::operate(uint32_t session, const protocol::Ope
       if (!paused_) return done(false, "not paused");
       paused_ = false;
       return done(true, "resumed");
-    case OperatorOp::Reset:
-      return done(true, reset_world(c.request_id).message);
+    case OperatorOp::Reset: {
+      const protocol::OperatorResult reset = reset_world(c.request_id);
+      return done(reset.ok, reset.message);
+    }
     case OperatorOp::SetMode: {
       const auto mode = mode_from(c);
       if (!mode) {
@@ -259,6 +266,10 @@ protocol::OperatorResult Director::operate(uint32_t session, const protocol::Ope
     case OperatorOp::SpawnAgents: {
       if (c.arg < 1 || c.arg > kMaxSpawnPerCommand) {
         return done(false, "spawn count must be 1.." + std::to_string(kMaxSpawnPerCommand));
+      }
+      if (world_.size() + static_cast<size_t>(c.arg) > kMaxOperatorWorld) {
+        return done(false,
+                    "the world would exceed " + std::to_string(kMaxOperatorWorld) + " agents");
       }
       const Vec2 at{c.x, c.y};
       if (!disc_ok(at, c.radius)) return done(false, "spawn area outside the scene");

@@ -216,6 +216,12 @@ void Teams::disband(World& world, Team& team) {
   const uint32_t plan = crowd_plan(world);
   for (const AgentId m : team.members) {
     member_team_.erase(m.packed());
+    // Teammates the team had to spawn leave with it: otherwise every visitor who came where
+    // nobody was free would grow the crowd for good over a day's show.
+    if (std::find(team.made.begin(), team.made.end(), m) != team.made.end()) {
+      (void)world.despawn(m);
+      continue;
+    }
     if (world.group_of(m) == team.group) world.leave_group(m, plan);
   }
   leader_team_.erase(team.leader.packed());
@@ -231,6 +237,7 @@ sim::Status Teams::release(World& world, AgentId teammate, float cooldown_s) {
   Team& t = *find_mut(it->second);
   member_team_.erase(it);
   std::erase(t.members, teammate);
+  std::erase(t.made, teammate);  // released into the crowd: it stays there
   const double now = world.time();
   t.next_recruit = std::max(t.next_recruit, now + desc_.reform_delay_s);
   if (cooldown_s > 0.0f) cooldown_until_[teammate.packed()] = now + cooldown_s;
@@ -260,8 +267,12 @@ void Teams::update(World& world) {
       if (gone) member_team_.erase(m.packed());
       return gone;
     });
-    if (t.members.size() < before)
+    if (t.members.size() < before) {
       t.next_recruit = std::max(t.next_recruit, now + desc_.reform_delay_s);
+      std::erase_if(t.made, [&](AgentId m) {
+        return std::find(t.members.begin(), t.members.end(), m) == t.members.end();
+      });
+    }
     if (t.leader_present && !world.alive(t.leader)) {
       t.leader_present = false;  // despawned without remove_leader: disband as if it left
       t.disband_at = now + desc_.disband_delay_s;
@@ -334,6 +345,7 @@ void Teams::spawn_missing(World& world, Team& team, uint32_t count) {
     const auto id = world.spawn(s);
     if (!id) return;  // group full or bounds: try again at the next recruitment
     team.members.push_back(*id);
+    team.made.push_back(*id);
     member_team_[id->packed()] = team.id;
     ++team.spawned;
   }

@@ -49,6 +49,11 @@ uint32_t WorldBridge::wire_tick() const {
   return static_cast<uint32_t>(world_.tick() + tick_offset_);
 }
 
+void WorldBridge::assign_ids() {
+  const size_t n = world_.size();
+  for (size_t i = 0; i < n; ++i) (void)slot_wire(world_.id_at(i));
+}
+
 void WorldBridge::world_rebuilt(uint64_t ticks_before) {
   tick_offset_ += ticks_before;
   slots_.clear();  // the new world's slots and generations start again
@@ -67,7 +72,9 @@ protocol::ViewPtr WorldBridge::snapshot(const Labels& labels) {
   const float no_heading = std::numeric_limits<float>::quiet_NaN();
   for (size_t i = 0; i < n; ++i) {
     const sim::AgentId id = world_.id_at(i);
-    SlotWire& slot = *slot_wire(id);  // live: never null
+    SlotWire* found = slot_wire(id);
+    if (found == nullptr) continue;  // cannot happen for a live agent; never dereference null
+    SlotWire& slot = *found;
     const sim::GroupId g = groups[i];
     uint8_t team = 0, flags = 0;
     auto kind = static_cast<protocol::WireKind>(kinds[i]);

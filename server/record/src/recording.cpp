@@ -27,6 +27,9 @@ constexpr uint32_t kMaxTickBytes = 64u << 20;
 constexpr uint32_t kMaxSceneBytes = 64u << 20;
 constexpr size_t kMaxString = 4096;
 constexpr size_t kMaxTracks = 4096;
+// A tick holds at most this many tracks over all cameras: repeated sets are copies, so a
+// small hostile file could otherwise expand into gigabytes.
+constexpr size_t kMaxTracksPerTick = 64 * 1024;
 
 enum class CommandKind : uint8_t { Joined = 1, Left = 2, Input = 3, Operator = 4 };
 
@@ -190,15 +193,27 @@ sim::Result<TickRecord> decode_tick(
                            "tick " + std::to_string(rec.tick) + ": " + error);
     rec.inputs.commands.push_back(std::move(*c));
   }
+  size_t tracks_in_tick = 0;
   for (uint16_t k = 0; k < cameras && !r.failed(); ++k) {
     fusion::TrackSet set;
     set.camera = r.str(kMaxString);
+    for (const fusion::TrackSet& earlier : rec.inputs.tracks.cameras) {
+      if (earlier.camera == set.camera) {
+        return Status::error(
+            ErrorCode::InvalidArgument,
+            "tick " + std::to_string(rec.tick) + ": camera " + set.camera + " appears twice");
+      }
+    }
     set.sequence = r.u32();
     set.age_s = f64(r);
     const uint8_t fresh = r.u8();
     if (fresh == 1) {
       const uint16_t n = r.u16();
-      if (n > kMaxTracks) break;
+      if (n > kMaxTracks) {
+        return Status::error(
+            ErrorCode::InvalidArgument,
+            "tick " + std::to_string(rec.tick) + ": " + std::to_string(n) + " tracks in one set");
+      }
       for (uint16_t t = 0; t < n && !r.failed(); ++t) {
         fusion::TrackObs o;
         o.id = r.u32();
@@ -220,6 +235,11 @@ sim::Result<TickRecord> decode_tick(
                                  " repeats a track set the recording never held");
       }
       set.tracks = it->second.tracks;
+    }
+    tracks_in_tick += set.tracks.size();
+    if (tracks_in_tick > kMaxTracksPerTick) {
+      return Status::error(ErrorCode::InvalidArgument,
+                           "tick " + std::to_string(rec.tick) + ": too many tracks");
     }
     rec.inputs.tracks.cameras.push_back(std::move(set));
   }

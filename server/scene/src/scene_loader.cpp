@@ -508,6 +508,8 @@ private:
     num("ghost_min_speed", f.ghost_min_speed, closed(0, 3));
     num("ghost_horizon", f.ghost_horizon_s, left_open(0, 10));
     num("max_correction", f.max_correction_mps, left_open(0, 20));
+    if (const json* v = o.find("max_people"))
+      f.max_people = read_u32(*v, o.path("max_people"), 1, 100000);
   }
 
   void parse_game(const json& j, const std::string& path) {

@@ -45,6 +45,7 @@ struct Team {
   double next_recruit = 0.0;           // s: the next recruitment, when short of members
   uint32_t recruited = 0;              // teammates taken from the crowd, ever
   uint32_t spawned = 0;                // teammates spawned, ever
+  std::vector<sim::AgentId> made;      // members the team spawned (they leave with it)
 };
 
 // A team's name and colour for clients (protocol::TeamInfo): a fixed palette by id, so every

@@ -40,6 +40,10 @@ public:
   // The agent with this wire id, if it is alive.
   [[nodiscard]] std::optional<sim::AgentId> agent_of(uint32_t wire) const;
 
+  // Gives every live agent its wire id, in array order (once per tick: ids then follow from
+  // the world's history alone, not from when snapshots were taken). O(agents).
+  void assign_ids();
+
   // A tick spent paused: the world did not step, but wire ticks go on.
   void paused_tick() { ++tick_offset_; }
   // The world was rebuilt (its ticks start again at 0): every agent gets a new wire id, and

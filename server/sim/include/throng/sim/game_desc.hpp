@@ -14,6 +14,9 @@ namespace throng::sim {
 
 // Tracked people (server/fusion).
 struct FusionDesc {
+  // People at most at once (tracked and ghosts): a tracker that churns ids, or a hostile
+  // vision client, must not fill the world. New tracks beyond it are refused and counted.
+  uint32_t max_people = 256;
   // A track's floor position is extrapolated by its velocity to the tick time, at most this
   // far ahead: beyond it a person has more likely turned than walked on straight.
   float max_extrapolation_s = 0.3f;
