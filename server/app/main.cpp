@@ -547,6 +547,19 @@ RunTotals run_loop(Director& director, const Options& options, const Attachments
 
 // ---- Replay -------------------------------------------------------------------------------
 
+// --trajectories: false (logged) when the file cannot be created.
+bool open_trajectories(const Options& options,
+                       std::unique_ptr<throng::game::TrajectoryWriter>& out) {
+  if (options.trajectories.empty()) return true;
+  auto t = throng::game::TrajectoryWriter::create(options.trajectories);
+  if (!t) {
+    spdlog::error("{}", t.error().message);
+    return false;
+  }
+  out = std::move(*t);
+  return true;
+}
+
 int run_replay(const Options& options) {
   auto player = throng::record::Player::open(options.replay);
   if (!player) {
@@ -565,14 +578,7 @@ int run_replay(const Options& options) {
     return kExitWorldError;
   }
   std::unique_ptr<throng::game::TrajectoryWriter> trajectories;
-  if (!options.trajectories.empty()) {
-    auto t = throng::game::TrajectoryWriter::create(options.trajectories);
-    if (!t) {
-      spdlog::error("{}", t.error().message);
-      return kExitReplayError;
-    }
-    trajectories = std::move(*t);
-  }
+  if (!open_trajectories(options, trajectories)) return kExitReplayError;
   spdlog::info("replaying {} (scene '{}' from {}), {} threads", options.replay, scene->name,
                (*player)->scene_source(), (*director)->world().thread_count());
   const Clock::time_point start = Clock::now();
@@ -669,14 +675,7 @@ int run(const Options& options) {
     spdlog::info("recording to {}", options.record);
   }
   std::unique_ptr<throng::game::TrajectoryWriter> trajectories;
-  if (!options.trajectories.empty()) {
-    auto t = throng::game::TrajectoryWriter::create(options.trajectories);
-    if (!t) {
-      spdlog::error("{}", t.error().message);
-      return kExitReplayError;
-    }
-    trajectories = std::move(*t);
-  }
+  if (!open_trajectories(options, trajectories)) return kExitReplayError;
 
   spdlog::info("running: {} agents, dt {:.5f} s ({:.1f} Hz), {} threads, mode {}, {}", world.size(),
                dt, 1.0 / dt, world.thread_count(), throng::sim::mode_name(scene->desc.game.mode),

@@ -9,6 +9,7 @@
 #include <thread>
 
 #include "net_server_raw_client.hpp"
+#include "net_test_world.hpp"
 #include "support/scene_builder.hpp"
 #include "throng/game/director.hpp"
 #include "throng/net/world_bridge.hpp"
@@ -21,30 +22,10 @@ using protocol::Role;
 using namespace std::chrono_literals;
 
 sim::SceneDesc walking_scene(uint32_t agents) {
-  sim::SceneDesc s = walled_scene("director test", {{0, 0}, {40, 30}});
-  s.goals.push_back({"west", Area::make_rect({1, 1}, {5, 29}), std::nullopt});
-  s.goals.push_back({"east", Area::make_rect({35, 1}, {39, 29}), std::nullopt});
-  s.plans.push_back(make_plan("shuttle", {0, 1}));
-  s.spawners.push_back(make_spawner("middle", Area::make_rect({10, 5}, {30, 25}), agents));
+  sim::SceneDesc s = test::walking_scene(agents, "director test");
   s.game.teams.size = 3;
   s.game.teams.disband_delay_s = 0.5f;
   return s;
-}
-
-std::unique_ptr<net::Server> start_server(const sim::SceneDesc& scene,
-                                          net::ServerConfig config = {}) {
-  config.bind_address = "127.0.0.1";
-  config.port = 0;
-  auto s = net::Server::start(config, net::describe_scene(scene), net::quantization_for(scene));
-  EXPECT_TRUE(s.ok()) << s.error().message;
-  return s.ok() ? std::move(*s) : nullptr;
-}
-
-const protocol::AgentState* find(const protocol::View& v, uint32_t id) {
-  for (const auto& a : v.agents) {
-    if (a.id == id) return &a;
-  }
-  return nullptr;
 }
 
 void deliver(game::Director& d, net::Server& server) {

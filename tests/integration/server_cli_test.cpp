@@ -28,6 +28,8 @@
 
 #include <gtest/gtest.h>
 
+#include "support/child_process.hpp"
+
 namespace {
 
 namespace fs = std::filesystem;
@@ -39,121 +41,22 @@ constexpr auto kRunTimeout = 120s;
 
 const fs::path kSourceDir{THRONG_SOURCE_DIR};
 
-struct RunResult {
-  int exit_code = -1;   // valid when exited
-  bool exited = false;  // false: killed by a signal (ours after a timeout, or a crash)
-  int term_signal = 0;
-  bool timed_out = false;
-  std::string output;  // stdout and stderr, interleaved
-};
+using throng::test::ChildProcess;
+using RunResult = throng::test::ChildResult;
 
-// A child process whose stdout and stderr go to one pipe that the test reads.
-class ServerProcess {
+// Arguments for the server under test: never the fixed default port (tests run in parallel).
+std::vector<std::string> with_free_port(std::vector<std::string> args) {
+  if (std::find(args.begin(), args.end(), "--port") == args.end()) {
+    args.insert(args.end(), {"--port", "0"});
+  }
+  return args;
+}
+
+// throng-server as a child process whose stdout and stderr go to one pipe the test reads.
+class ServerProcess : public ChildProcess {
 public:
-  ServerProcess(const std::vector<std::string>& args, const fs::path& cwd) {
-    int fds[2];
-    if (pipe2(fds, O_CLOEXEC) != 0) throw std::runtime_error("pipe2 failed");
-    // Build argv before fork: after fork only async-signal-safe calls are allowed.
-    std::vector<std::string> all{THRONG_SERVER_EXE};
-    all.insert(all.end(), args.begin(), args.end());
-    if (std::find(args.begin(), args.end(), "--port") == args.end()) {
-      all.insert(all.end(), {"--port", "0"});  // never the fixed default: tests run in parallel
-    }
-    std::vector<char*> argv;
-    for (auto& a : all) argv.push_back(a.data());
-    argv.push_back(nullptr);
-    const std::string dir = cwd.string();
-
-    pid_ = fork();
-    if (pid_ < 0) throw std::runtime_error("fork failed");
-    if (pid_ == 0) {
-      dup2(fds[1], STDOUT_FILENO);
-      dup2(fds[1], STDERR_FILENO);
-      if (chdir(dir.c_str()) != 0) _exit(126);
-      execv(argv[0], argv.data());
-      _exit(127);
-    }
-    close(fds[1]);
-    fd_ = fds[0];
-  }
-
-  ServerProcess(const ServerProcess&) = delete;
-  ServerProcess& operator=(const ServerProcess&) = delete;
-
-  ~ServerProcess() {
-    if (pid_ > 0 && !reaped_) {
-      kill(pid_, SIGKILL);
-      waitpid(pid_, nullptr, 0);
-    }
-    if (fd_ >= 0) close(fd_);
-  }
-
-  // Reads output until the child closes its end (it exited) or `until`; true on EOF.
-  bool read_until(Clock::time_point until) {
-    while (fd_ >= 0) {
-      const auto left = std::chrono::duration_cast<std::chrono::milliseconds>(until - Clock::now());
-      if (left.count() <= 0) return false;
-      pollfd p{fd_, POLLIN, 0};
-      const int ready = poll(&p, 1, static_cast<int>(left.count()));
-      if (ready == 0) return false;
-      if (ready < 0 && errno == EINTR) continue;
-      char buf[4096];
-      const ssize_t n = ready > 0 ? read(fd_, buf, sizeof buf) : -1;
-      if (n < 0 && errno == EINTR) continue;
-      if (n <= 0) {  // EOF, or an error that leaves nothing more to read
-        close(fd_);
-        fd_ = -1;
-        break;
-      }
-      output_.append(buf, static_cast<size_t>(n));
-    }
-    return true;
-  }
-
-  // Reads until `needle` appears in the output, EOF, or `until`; true if it appeared.
-  bool wait_for_output(const std::string& needle, Clock::time_point until) {
-    while (output_.find(needle) == std::string::npos) {
-      if (fd_ < 0 || Clock::now() >= until) return false;
-      read_until(std::min(until, Clock::now() + 50ms));
-    }
-    return true;
-  }
-
-  void send_signal(int sig) const { kill(pid_, sig); }
-  [[nodiscard]] const std::string& output() const { return output_; }
-
-  // Waits for the child to exit, killing it once `timeout` has passed.
-  RunResult wait(std::chrono::milliseconds timeout) {
-    RunResult r;
-    const auto until = Clock::now() + timeout;
-    if (!read_until(until)) {
-      r.timed_out = true;
-      kill(pid_, SIGKILL);
-    }
-    int status = 0;
-    // After EOF the child has closed its output; it exits momentarily. Bound that too.
-    while (waitpid(pid_, &status, WNOHANG) == 0) {
-      if (Clock::now() > until + 5s) {
-        r.timed_out = true;
-        kill(pid_, SIGKILL);
-        waitpid(pid_, &status, 0);
-        break;
-      }
-      std::this_thread::sleep_for(10ms);
-    }
-    reaped_ = true;
-    r.exited = WIFEXITED(status);
-    if (r.exited) r.exit_code = WEXITSTATUS(status);
-    if (WIFSIGNALED(status)) r.term_signal = WTERMSIG(status);
-    r.output = output_;
-    return r;
-  }
-
-private:
-  pid_t pid_ = -1;
-  int fd_ = -1;
-  bool reaped_ = false;
-  std::string output_;
+  ServerProcess(const std::vector<std::string>& args, const fs::path& cwd)
+      : ChildProcess(THRONG_SERVER_EXE, with_free_port(args), cwd) {}
 };
 
 // The number after `key` in the summary line, or -1 when there is no summary or no key.
