@@ -11,6 +11,8 @@
 
 #include <chrono>
 #include <cmath>
+#include <filesystem>
+#include <fstream>
 #include <functional>
 #include <stdexcept>
 #include <string>
@@ -143,14 +145,25 @@ TEST(VisionCli, SyntheticCameraFeedsTheServerOverLoopback) {
   ASSERT_TRUE(server);
   const std::string where = "127.0.0.1:" + std::to_string(server->port());
   std::vector<net::TracksReceived> got;
-  const RunResult r = run_vision({"--server", where, "--camera", "synthetic:people=4,seed=3",
-                                  "--name", "cam-box", "--secret", "s3cret", "--seconds", "4"},
-                                 [&] {
-                                   for (auto& c : server->take_commands()) {
-                                     if (auto* t = std::get_if<net::TracksReceived>(&c))
-                                       got.push_back(std::move(*t));
-                                   }
-                                 });
+  // A short background training, so that tracks are confirmed within the run even where the
+  // vision stage is slow (sanitizers): 30 frames, confirmed after 3.
+  const std::filesystem::path config =
+      std::filesystem::temp_directory_path() /
+      ("throng_vision_cli_" + std::to_string(::getpid()) + ".json");
+  {
+    std::ofstream out(config);
+    out << R"({"codebook": {"training_frames": 30}, "tracker": {"hits_to_confirm": 3}})";
+  }
+  const RunResult r =
+      run_vision({"--server", where, "--camera", "synthetic:people=4,seed=3", "--vision-config",
+                  config.string(), "--name", "cam-box", "--secret", "s3cret", "--seconds", "5"},
+                 [&] {
+                   for (auto& c : server->take_commands()) {
+                     if (auto* t = std::get_if<net::TracksReceived>(&c))
+                       got.push_back(std::move(*t));
+                   }
+                 });
+  std::filesystem::remove(config);
   ASSERT_TRUE(r.exited) << r.output;
   EXPECT_EQ(r.exit_code, 0) << r.output;
   ASSERT_GE(got.size(), 10u) << r.output;
