@@ -4,6 +4,7 @@
 #include "throng/game/director.hpp"
 
 #include <algorithm>
+#include <array>
 #include <cmath>
 #include <numbers>
 #include <type_traits>
@@ -12,6 +13,7 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "geometry.hpp"
 #include "throng/game/evacuation.hpp"
 #include "throng/game/herding.hpp"
 #include "throng/scene/scene_loader.hpp"
@@ -73,11 +75,6 @@ std::optional<sim::GameMode> mode_from(const protocol::OperatorCommand& c) {
   }
   if (c.arg < 0 || static_cast<uint32_t>(c.arg) >= sim::kGameModeCount) return std::nullopt;
   return static_cast<sim::GameMode>(c.arg);
-}
-
-Vec2 clamp_into(const sim::Rect& r, Vec2 p) {
-  return {std::clamp(p.x, r.min.x + kBoundsInset, r.max.x - kBoundsInset),
-          std::clamp(p.y, r.min.y + kBoundsInset, r.max.y - kBoundsInset)};
 }
 
 }  // namespace
@@ -287,7 +284,8 @@ protocol::OperatorResult Director::operate(uint32_t session, const protocol::Ope
         const float angle = 2.0f * std::numbers::pi_v<float> * unit_float(mix64(h));
         sim::AgentSpawn s;
         s.position =
-            clamp_into(scene_.bounds, {at.x + rr * std::cos(angle), at.y + rr * std::sin(angle)});
+            clamp_into(scene_.bounds, {at.x + rr * std::cos(angle), at.y + rr * std::sin(angle)},
+                       kBoundsInset);
         s.plan = plan;
         if (world_.spawn(s)) ++spawned;
       }
@@ -399,12 +397,15 @@ Outbox Director::take_outbox() {
 }
 
 Director::Census Director::census() const {
+  // One pass over the kinds: the server asks every tick (metrics).
+  std::array<size_t, 3> by_kind{};
+  for (const sim::AgentKind k : world_.kinds()) ++by_kind[static_cast<size_t>(k)];
   Census c;
   c.ghosts = fusion_.ghost_count();
-  c.tracked = world_.count(sim::AgentKind::Tracked);
-  c.remote = world_.count(sim::AgentKind::Remote);
-  const size_t virt = world_.count(sim::AgentKind::Virtual);
-  c.virtual_agents = virt >= c.ghosts ? virt - c.ghosts : 0;
+  c.tracked = by_kind[static_cast<size_t>(sim::AgentKind::Tracked)];
+  c.remote = by_kind[static_cast<size_t>(sim::AgentKind::Remote)];
+  const size_t virt = by_kind[static_cast<size_t>(sim::AgentKind::Virtual)];
+  c.virtual_agents = virt >= c.ghosts ? virt - c.ghosts : 0;  // ghosts walk as virtual agents
   return c;
 }
 

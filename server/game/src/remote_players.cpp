@@ -3,6 +3,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "geometry.hpp"
+
 namespace throng::game {
 
 namespace {
@@ -12,23 +14,20 @@ using sim::Vec2;
 constexpr float kBoundsInset = 0.05f;  // m: leaders stay this far inside the bounds
 constexpr float kInputScale = 32767.0f;
 
-Vec2 clamp_into(const sim::Rect& r, Vec2 p) {
-  return {std::clamp(p.x, r.min.x + kBoundsInset, r.max.x - kBoundsInset),
-          std::clamp(p.y, r.min.y + kBoundsInset, r.max.y - kBoundsInset)};
-}
-
 Vec2 spawn_point(const sim::SceneDesc& scene, uint32_t session) {
   const uint64_t h = mix64(session);
   if (scene.spawners.empty()) {
-    return clamp_into(scene.bounds, {0.5f * (scene.bounds.min.x + scene.bounds.max.x),
-                                     0.5f * (scene.bounds.min.y + scene.bounds.max.y)});
+    return clamp_into(scene.bounds,
+                      {0.5f * (scene.bounds.min.x + scene.bounds.max.x),
+                       0.5f * (scene.bounds.min.y + scene.bounds.max.y)},
+                      kBoundsInset);
   }
   const sim::Area& area = scene.spawners[h % scene.spawners.size()].area;
   const sim::Rect r = area.bounds();
   Vec2 p{r.min.x + unit_float(mix64(h)) * r.width(),
          r.min.y + unit_float(mix64(h + 1)) * r.height()};
   if (!area.contains(p)) p = area.is_circle() ? area.center : p;
-  return clamp_into(scene.bounds, p);
+  return clamp_into(scene.bounds, p, kBoundsInset);
 }
 
 }  // namespace
@@ -86,7 +85,7 @@ void RemotePlayers::step(sim::World& world) {
     const float dv_len = sim::length(dv);
     if (dv_len > dv_max) dv = (dv_max / dv_len) * dv;
     p.velocity = p.velocity + dv;
-    Vec2 next = clamp_into(scene_->bounds, *pos + dt * p.velocity);
+    Vec2 next = clamp_into(scene_->bounds, *pos + dt * p.velocity, kBoundsInset);
     if (!world.path_clear(*pos, next)) {
       next = *pos;  // a wall: stop, as the integrator does for virtual agents
       p.velocity = {0, 0};

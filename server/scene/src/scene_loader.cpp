@@ -332,6 +332,14 @@ private:
   std::vector<std::string> allowed_;
 };
 
+// Optional keys of an object: the field keeps its default when the key is absent.
+void read_optional(const Object& o, std::string_view key, float& out, const Range& range) {
+  if (const json* v = o.find(key)) out = read_float(*v, o.path(key), range);
+}
+void read_optional(const Object& o, std::string_view key, uint32_t& out, uint32_t lo, uint32_t hi) {
+  if (const json* v = o.find(key)) out = read_u32(*v, o.path(key), lo, hi);
+}
+
 Rect read_rect(const json& j, const std::string& path) {
   const Object o(j, path, {"min", "max"});
   const Rect r{read_point(o.required("min"), o.path("min")),
@@ -495,21 +503,17 @@ private:
         j, path,
         {"max_extrapolation", "late", "ghost_timeout", "reassociate", "reassociate_growth", "merge",
          "merge_speed", "ghost_min_speed", "ghost_horizon", "max_correction"});
-    const auto num = [&](std::string_view key, float& out, const Range& range) {
-      if (const json* v = o.find(key)) out = read_float(*v, o.path(key), range);
-    };
-    num("max_extrapolation", f.max_extrapolation_s, closed(0, 5));
-    num("late", f.late_s, left_open(0, 60));
-    num("ghost_timeout", f.ghost_timeout_s, closed(0, 3600));
-    num("reassociate", f.reassociate_m, closed(0, 20));
-    num("reassociate_growth", f.reassociate_growth_mps, closed(0, 5));
-    num("merge", f.merge_m, closed(0, 5));
-    num("merge_speed", f.merge_speed_mps, closed(0, 10));
-    num("ghost_min_speed", f.ghost_min_speed, closed(0, 3));
-    num("ghost_horizon", f.ghost_horizon_s, left_open(0, 10));
-    num("max_correction", f.max_correction_mps, left_open(0, 20));
-    if (const json* v = o.find("max_people"))
-      f.max_people = read_u32(*v, o.path("max_people"), 1, 100000);
+    read_optional(o, "max_extrapolation", f.max_extrapolation_s, closed(0, 5));
+    read_optional(o, "late", f.late_s, left_open(0, 60));
+    read_optional(o, "ghost_timeout", f.ghost_timeout_s, closed(0, 3600));
+    read_optional(o, "reassociate", f.reassociate_m, closed(0, 20));
+    read_optional(o, "reassociate_growth", f.reassociate_growth_mps, closed(0, 5));
+    read_optional(o, "merge", f.merge_m, closed(0, 5));
+    read_optional(o, "merge_speed", f.merge_speed_mps, closed(0, 10));
+    read_optional(o, "ghost_min_speed", f.ghost_min_speed, closed(0, 3));
+    read_optional(o, "ghost_horizon", f.ghost_horizon_s, left_open(0, 10));
+    read_optional(o, "max_correction", f.max_correction_mps, left_open(0, 20));
+    read_optional(o, "max_people", f.max_people, 1, 100000);
   }
 
   void parse_game(const json& j, const std::string& path) {
@@ -531,10 +535,8 @@ private:
     if (const json* v = o.find("teams")) parse_teams(*v, o.path("teams"));
     if (const json* v = o.find("players")) {
       const Object p(*v, o.path("players"), {"max_speed", "max_accel"});
-      if (const json* x = p.find("max_speed"))
-        g.players.max_speed = read_float(*x, p.path("max_speed"), left_open(0, 10));
-      if (const json* x = p.find("max_accel"))
-        g.players.max_accel = read_float(*x, p.path("max_accel"), left_open(0, 100));
+      read_optional(p, "max_speed", g.players.max_speed, left_open(0, 10));
+      read_optional(p, "max_accel", g.players.max_accel, left_open(0, 100));
     }
     if (const json* v = o.find("installation")) parse_installation(*v, o.path("installation"));
     if (const json* v = o.find("herding")) parse_herding(*v, o.path("herding"));
@@ -549,16 +551,12 @@ private:
     const Object o(
         j, path,
         {"size", "recruit_radius", "spawn_missing", "disband_delay", "reform_delay", "plan"});
-    if (const json* v = o.find("size"))
-      t.size = read_u32(*v, o.path("size"), 0, 15) /* a group holds 16 */;
-    if (const json* v = o.find("recruit_radius"))
-      t.recruit_radius = read_float(*v, o.path("recruit_radius"), closed(0, 100));
+    read_optional(o, "size", t.size, 0, 15);  // with the leader, a full group of 16
+    read_optional(o, "recruit_radius", t.recruit_radius, closed(0, 100));
     if (const json* v = o.find("spawn_missing"))
       t.spawn_missing = read_bool(*v, o.path("spawn_missing"));
-    if (const json* v = o.find("disband_delay"))
-      t.disband_delay_s = read_float(*v, o.path("disband_delay"), closed(0, 3600));
-    if (const json* v = o.find("reform_delay"))
-      t.reform_delay_s = read_float(*v, o.path("reform_delay"), closed(0, 3600));
+    read_optional(o, "disband_delay", t.disband_delay_s, closed(0, 3600));
+    read_optional(o, "reform_delay", t.reform_delay_s, closed(0, 3600));
     if (const json* v = o.find("plan")) {
       const std::string name = read_string(*v, o.path("plan"));
       const auto it = plan_index_.find(name);
@@ -584,16 +582,12 @@ private:
              "unknown reaction " + quote(r) + "; expected \"evade\" or \"curious\"");
       }
     }
-    const auto num = [&](std::string_view key, float& out, const Range& range) {
-      if (const json* v = o.find(key)) out = read_float(*v, o.path(key), range);
-    };
-    num("evade_radius", d.evade_radius, closed(0, 50));
-    num("still_speed", d.still_speed, closed(0, 2));
-    num("still_seconds", d.still_seconds, closed(0, 600));
-    num("curious_radius", d.curious_radius, closed(0, 100));
-    num("gather_distance", d.gather_distance, closed(0.3, 20));
-    if (const json* v = o.find("curious_max"))
-      d.curious_max = read_u32(*v, o.path("curious_max"), 0, 1000);
+    read_optional(o, "evade_radius", d.evade_radius, closed(0, 50));
+    read_optional(o, "still_speed", d.still_speed, closed(0, 2));
+    read_optional(o, "still_seconds", d.still_seconds, closed(0, 600));
+    read_optional(o, "curious_radius", d.curious_radius, closed(0, 100));
+    read_optional(o, "gather_distance", d.gather_distance, closed(0.3, 20));
+    read_optional(o, "curious_max", d.curious_max, 0, 1000);
   }
 
   void parse_herding(const json& j, const std::string& path) {
@@ -620,15 +614,11 @@ private:
         h.zones.push_back(std::move(zone));
       }
     }
-    if (const json* v = o.find("round_seconds"))
-      h.round_seconds = read_float(*v, o.path("round_seconds"), left_open(0, 86400));
-    if (const json* v = o.find("rounds")) h.rounds = read_u32(*v, o.path("rounds"), 0, 100000);
-    if (const json* v = o.find("target_score"))
-      h.target_score = read_u32(*v, o.path("target_score"), 0, 1000000);
-    if (const json* v = o.find("break_seconds"))
-      h.break_seconds = read_float(*v, o.path("break_seconds"), closed(0, 3600));
-    if (const json* v = o.find("captured_cooldown"))
-      h.captured_cooldown_s = read_float(*v, o.path("captured_cooldown"), closed(0, 3600));
+    read_optional(o, "round_seconds", h.round_seconds, left_open(0, 86400));
+    read_optional(o, "rounds", h.rounds, 0, 100000);
+    read_optional(o, "target_score", h.target_score, 0, 1000000);
+    read_optional(o, "break_seconds", h.break_seconds, closed(0, 3600));
+    read_optional(o, "captured_cooldown", h.captured_cooldown_s, closed(0, 3600));
   }
 
   // Each exit gets a sink plan of its own ("evacuate <exit>"), so a group can be sent to its
@@ -656,8 +646,7 @@ private:
         scene_.plans.push_back(std::move(plan));
       }
     }
-    if (const json* v = o.find("report_interval"))
-      e.report_interval_s = read_float(*v, o.path("report_interval"), left_open(0, 3600));
+    read_optional(o, "report_interval", e.report_interval_s, left_open(0, 3600));
   }
 
   void parse_cameras(const json& j, const std::string& path) {
