@@ -1,4 +1,6 @@
-# Client side: the network library every client uses, and the load-test bots. The render
-# client (issue "Render client") joins here.
+# Client side: the network library every client uses, the renderer, the render client
+# (throng-client) and the load-test bots.
 add_subdirectory(net)
+add_subdirectory(render)
+add_subdirectory(app)
 add_subdirectory(bots)

@@ -39,6 +39,8 @@ if(THRONG_BUILD_TESTS)
   include(director.cmake)  # the director: the whole show through Director::tick
   include(app.cmake)       # throng-server's own parts: remote cameras
   include(client.cmake)    # client library, bots, loopback and lossy-relay integration
+  include(render.cmake)    # renderer: headless pixels, camera, snapshot files; its benchmark
+  include(client_app.cmake)  # throng-client: saved snapshots, live server, bad servers
   include(e2e.cmake)       # recording format; server/vision processes: replay, remote camera
   # vision: each part of server/vision keeps its tests in tests/vision/*.cmake
   file(GLOB vision_test_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vision/*.cmake)

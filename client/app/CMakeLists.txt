@@ -1,0 +1,1 @@
+# throng-client: the render client (spectators, players, headless recordings).

@@ -1,0 +1,1 @@
+# Tests of throng-client (client/app): snapshots, live server, bad servers.

@@ -1,0 +1,1 @@
+# Tests and benchmark of the renderer (client/render).
