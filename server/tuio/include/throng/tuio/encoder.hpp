@@ -1,0 +1,193 @@
+#pragma once
+// TUIO 1.1 encoding (docs/tuio.md): a frame of agents (a protocol::View, the same quantized
+// snapshot the clients get) → OSC bundles as bytes, one datagram per source. Pure: no socket,
+// no clock, no thread; the caller says what time the frame is (the sender, sender.hpp, puts
+// the bytes on the wire).
+//
+//   real people (tracked, ghosts, remote players)  → /tuio/2Dcur
+//   virtual agents (optional, filtered, capped)    → /tuio/2Dobj, class id = team * 16 + kind
+//
+// Each source is one bundle per frame:
+//
+//   #bundle 1 | source "throng-crowd-N@host" | alive <ids…> | set …  | fseq <frame>
+//
+// A source must list every live session id of its own in every bundle, so its size grows with
+// the agents it carries: agents are split over as many sources as it takes for every bundle
+// (all agents in `set`, the worst case) to stay within max_datagram_bytes. An agent stays in
+// the source it was first given until it goes (no flicker of remove-then-add on a receiver);
+// a new one takes the first source with room. Sources are never retired: an emptied one goes
+// on sending an empty alive at the resend rate.
+//
+// Per frame a source sends a bundle when its alive list changed or one of its agents moved
+// (set holds exactly those agents, quantized state compared with what was last sent), and
+// otherwise once every alive_interval_s (alive, no set: TUIO's "resend alive when nothing
+// moves"). fseq counts frames that sent anything: strictly increasing, shared by the bundles
+// of one frame. Arguments are int32 and float32 only (strict receivers drop doubles).
+
+#include <cstddef>
+#include <cstdint>
+#include <optional>
+#include <string>
+#include <unordered_map>
+#include <utility>
+#include <vector>
+
+#include "throng/protocol/snapshot.hpp"
+#include "throng/sim/status.hpp"
+
+namespace throng::tuio {
+
+// Metres in the scene → TUIO's unit square. u = (x - min_x) / width, v = (y - min_y) / height,
+// v → 1 - v when flip_y (TUIO's origin is the top left, y down; the scene's y points up), then
+// offset + scale * (u, v), clamped to [0, 1] when clamp.
+struct Mapping {
+  bool flip_y = true;
+  float offset_x = 0.0f, offset_y = 0.0f;
+  float scale_x = 1.0f, scale_y = 1.0f;
+  bool clamp = true;
+};
+
+struct Region {  // metres, scene coordinates
+  float min_x = 0, min_y = 0, max_x = 0, max_y = 0;
+  [[nodiscard]] bool contains(float x, float y) const {
+    return x >= min_x && x <= max_x && y >= min_y && y <= max_y;
+  }
+};
+
+// Virtual agents as 2Dobj: kinds of agent, in class ids.
+enum class ObjectKind : int32_t { Follower = 0, Leader = 1 };
+inline constexpr int32_t kClassTeamStride = 16;
+constexpr int32_t class_id(uint8_t team, ObjectKind kind) {
+  return static_cast<int32_t>(team) * kClassTeamStride + static_cast<int32_t>(kind);
+}
+
+// Which virtual agents go out as 2Dobj. Agents already sent keep their place while they pass
+// the filter; new ones fill the remaining places in wire-id order.
+struct ObjectFilter {
+  size_t max_agents = 0;  // 0: none (people only)
+  bool followers = true;
+  bool leaders = true;
+  std::vector<uint8_t> teams;    // empty: every team (0 is "no team")
+  std::optional<Region> region;  // absent: the whole scene
+};
+
+struct EncoderConfig {
+  size_t max_datagram_bytes = 4000;  // whole UDP payload; at least kMinDatagramBytes
+  std::string host = "localhost";    // the "@address" of source names
+  std::string source_prefix = "throng-crowd";
+  double alive_interval_s = 1.0;  // resend alive this often when nothing changes
+  Mapping mapping;
+  ObjectFilter objects;
+};
+
+// Below this, a source with the longest name could not hold even a few agents.
+inline constexpr size_t kMinDatagramBytes = 512;
+sim::Status validate(const EncoderConfig& config);
+
+enum class Profile : uint8_t { Cursor = 0, Object = 1 };  // /tuio/2Dcur, /tuio/2Dobj
+
+// Exact size of one source's bundle with `alive` ids of which `sets` have a set message.
+size_t bundle_bytes(Profile profile, size_t source_name_length, size_t alive, size_t sets);
+// The most agents a source of this name can carry within max_bytes (all of them in set).
+size_t source_capacity(Profile profile, size_t source_name_length, size_t max_bytes);
+
+// TUIO session id of an agent: its wire id (unique for the agent's life), in int32 range.
+constexpr int32_t session_id(uint32_t wire_id) {
+  return static_cast<int32_t>(wire_id & 0x7fffffffu);
+}
+
+struct FrameStats {
+  size_t datagrams = 0;
+  size_t bytes = 0;
+  size_t largest = 0;  // bytes of the largest datagram
+  size_t cursors = 0;  // people in the frame
+  size_t objects = 0;  // virtual agents sent as 2Dobj
+  size_t sets = 0;     // set messages
+  size_t sources = 0;  // sources in existence (sent this frame or not)
+};
+
+class Encoder {
+public:
+  // `q` gives the scene bounds (the view's positions are centimetres from their minimum).
+  Encoder(const protocol::Quantization& q, EncoderConfig config);
+
+  // One frame at time_s (seconds, non-decreasing). Appends one datagram (a complete bundle) per
+  // source that has something to say; returns what it did.
+  FrameStats encode(const protocol::View& view, double time_s,
+                    std::vector<std::vector<uint8_t>>& out);
+
+  // Scene metres → TUIO coordinates (the configured mapping).
+  [[nodiscard]] std::pair<float, float> normalise(float x_m, float y_m) const;
+
+  [[nodiscard]] int32_t fseq() const { return fseq_; }  // last one sent; 0 before the first
+  [[nodiscard]] size_t source_count() const { return sources_.size(); }
+  [[nodiscard]] const std::string& source_name(size_t index) const { return sources_[index].name; }
+  [[nodiscard]] const EncoderConfig& config() const { return config_; }
+
+private:
+  struct Values {  // one agent's TUIO set arguments
+    float x = 0, y = 0, vx = 0, vy = 0, angle = 0, turn_speed = 0, accel = 0, turn_accel = 0;
+  };
+  struct Pending {  // a set message of this frame
+    int32_t id = 0;
+    int32_t class_id = 0;
+    Values values;
+  };
+  struct Source {
+    Profile profile = Profile::Cursor;
+    std::string name;
+    size_t capacity = 0;
+    std::vector<int32_t> alive;    // session ids, in the order they came
+    std::vector<Pending> pending;  // this frame's set messages
+    bool dirty = false;            // alive changed (or new source) since the last bundle
+    bool due = false;              // sends a bundle this frame
+    double last_sent_s = -1e300;
+  };
+  struct Track {
+    uint32_t source = 0;
+    Profile profile = Profile::Cursor;
+    uint64_t seen = 0;            // frame number it was last in
+    protocol::AgentState sent{};  // as last sent in a set message
+    int32_t class_id = 0;
+    bool ever_sent = false;
+    // The previous frame's state (sent or not), for the derivatives.
+    float speed = 0.0f;       // TUIO units per second
+    float turns = 0.0f;       // angle, in turns
+    float turn_speed = 0.0f;  // turns per second
+    double time_s = 0.0;
+  };
+
+  void place(const protocol::AgentState& a, Profile profile, int32_t cls, double time_s);
+  uint32_t source_with_room(Profile profile);
+  [[nodiscard]] bool passes(const protocol::AgentState& a) const;
+  Values values(const protocol::AgentState& a, Track& t, double time_s) const;
+  void write_bundle(const Source& s, std::vector<uint8_t>& out);
+
+  protocol::Quantization q_;
+  EncoderConfig config_;
+  float width_m_ = 1.0f, height_m_ = 1.0f;
+  std::vector<Source> sources_;
+  std::unordered_map<uint32_t, Track> tracks_;  // by wire id
+  uint64_t frame_ = 0;
+  int32_t fseq_ = 0;
+  std::string types_;  // scratch: the alive message's type tags
+};
+
+// Show-control events as plain OSC messages (not TUIO):
+//   /throng/track/enter ,iff  id x y   (TUIO session id; position mapped as TUIO's)
+//   /throng/track/leave ,i    id
+//   /throng/score       ,ii   team score
+//   /throng/mode        ,s    name
+struct ShowEvent {
+  enum class Kind : uint8_t { TrackEnter, TrackLeave, Score, Mode };
+  Kind kind = Kind::TrackEnter;
+  int32_t id = 0;          // session id (track events) or team (score)
+  int32_t value = 0;       // score
+  float x_m = 0, y_m = 0;  // scene metres (track enter)
+  std::string text;        // mode name
+};
+
+// One message (not a bundle), ready to send.
+std::vector<uint8_t> encode_event(const ShowEvent& event, const Encoder& mapping);
+
+}  // namespace throng::tuio
