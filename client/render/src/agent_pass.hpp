@@ -1,0 +1,31 @@
+#pragma once
+// Every agent as a disc with a heading mark, in one instanced draw: the AgentInstance array is
+// uploaded as it is (20 bytes an agent) and the shaders do the rest, so the CPU cost per agent
+// is the copy. Team ring colours come from a 256-entry texture indexed by team id.
+
+#include <span>
+#include <vector>
+
+#include "gl.hpp"
+#include "throng/render/frame.hpp"
+
+namespace throng::render {
+
+class AgentPass {
+public:
+  AgentPass();
+  ~AgentPass();
+  AgentPass(const AgentPass&) = delete;
+  AgentPass& operator=(const AgentPass&) = delete;
+
+  void set_teams(const std::vector<FloorPlan::Team>& teams);  // uploads only on change
+  void draw(std::span<const AgentInstance> agents, const View2D& view);
+
+private:
+  GLuint program_ = 0, vao_ = 0, quad_vbo_ = 0, instance_vbo_ = 0, team_tex_ = 0;
+  GLint u_center_ = -1, u_scale_ = -1, u_viewport_ = -1, u_radius_ = -1, u_min_radius_ = -1;
+  std::size_t capacity_ = 0;         // instances the buffer holds
+  std::vector<uint32_t> team_rgba_;  // what the texture holds
+};
+
+}  // namespace throng::render
