@@ -185,6 +185,15 @@ struct ShowEvent {
   int32_t value = 0;       // score
   float x_m = 0, y_m = 0;  // scene metres (track enter)
   std::string text;        // mode name
+
+  static ShowEvent enter(int32_t id, float x_m, float y_m) {
+    return {Kind::TrackEnter, id, 0, x_m, y_m, {}};
+  }
+  static ShowEvent leave(int32_t id) { return {Kind::TrackLeave, id, 0, 0, 0, {}}; }
+  static ShowEvent score(int32_t team, int32_t score) {
+    return {Kind::Score, team, score, 0, 0, {}};
+  }
+  static ShowEvent mode(std::string name) { return {Kind::Mode, 0, 0, 0, 0, std::move(name)}; }
 };
 
 // One message (not a bundle), ready to send.

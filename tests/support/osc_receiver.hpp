@@ -1,0 +1,137 @@
+#pragma once
+// liblo as the tests' OSC decoder and receiver. OscDecoder hands raw bytes to
+// lo_server_dispatch_data (liblo's own parser: a malformed bundle or message is an error
+// there, not here) and records what its handlers saw; OscReceiver reads datagrams off a
+// liblo UDP server's socket (port chosen by liblo) so every datagram's size is known, then
+// decodes each one the same way.
+
+#include <poll.h>
+#include <sys/socket.h>
+
+#include <chrono>
+#include <cstdint>
+#include <cstdlib>
+#include <stdexcept>
+#include <string>
+#include <variant>
+#include <vector>
+
+#include <lo/lo.h>
+
+namespace throng::test {
+
+struct OscMessage {
+  std::string path;
+  std::string types;  // without the ','
+  std::vector<std::variant<int32_t, float, std::string>> args;
+  [[nodiscard]] int32_t i(size_t k) const { return std::get<int32_t>(args.at(k)); }
+  [[nodiscard]] float f(size_t k) const { return std::get<float>(args.at(k)); }
+  [[nodiscard]] const std::string& s(size_t k) const { return std::get<std::string>(args.at(k)); }
+};
+
+struct OscDatagram {
+  size_t bytes = 0;
+  bool bundle = false;
+  bool decoded = false;  // liblo accepted all of it
+  std::vector<OscMessage> messages;
+};
+
+class OscDecoder {
+public:
+  OscDecoder() {
+    server_ = lo_server_new_with_proto(nullptr, LO_UDP, &OscDecoder::on_error);
+    if (server_ == nullptr) throw std::runtime_error("liblo: no server");
+    lo_server_add_method(server_, nullptr, nullptr, &OscDecoder::on_message, this);
+    lo_server_add_bundle_handlers(server_, &OscDecoder::on_bundle_start, &OscDecoder::on_bundle_end,
+                                  this);
+  }
+  ~OscDecoder() { lo_server_free(server_); }
+  OscDecoder(const OscDecoder&) = delete;
+  OscDecoder& operator=(const OscDecoder&) = delete;
+
+  OscDatagram decode(std::vector<uint8_t> bytes) {
+    current_ = OscDatagram{};
+    current_.bytes = bytes.size();
+    const int used = lo_server_dispatch_data(server_, bytes.data(), bytes.size());
+    current_.decoded = used == static_cast<int>(bytes.size());
+    return current_;
+  }
+
+  [[nodiscard]] lo_server server() const { return server_; }
+
+private:
+  static void on_error(int num, const char* msg, const char* where) {
+    (void)num;
+    (void)msg;
+    (void)where;
+  }
+  static int on_message(const char* path, const char* types, lo_arg** argv, int argc, lo_message,
+                        void* user) {
+    auto* self = static_cast<OscDecoder*>(user);
+    OscMessage m;
+    m.path = path;
+    m.types = types;
+    for (int k = 0; k < argc; ++k) {
+      switch (types[k]) {
+        case 'i':
+          m.args.emplace_back(argv[k]->i);
+          break;
+        case 'f':
+          m.args.emplace_back(argv[k]->f);
+          break;
+        case 's':
+          m.args.emplace_back(std::string(&argv[k]->s));
+          break;
+        default:
+          m.args.emplace_back(std::string("<type ") + types[k] + ">");
+          break;
+      }
+    }
+    self->current_.messages.push_back(std::move(m));
+    return 0;
+  }
+  static int on_bundle_start(lo_timetag, void* user) {
+    static_cast<OscDecoder*>(user)->current_.bundle = true;
+    return 0;
+  }
+  static int on_bundle_end(void*) { return 0; }
+
+  lo_server server_ = nullptr;
+  OscDatagram current_;
+};
+
+// A UDP receiver on 127.0.0.1 (liblo picks the port); reads raw datagrams, decodes with liblo.
+class OscReceiver {
+public:
+  OscReceiver() : fd_(lo_server_get_socket_fd(decoder_.server())) {
+    port_ = lo_server_get_port(decoder_.server());
+    // Room for a whole large frame even when the test reads late.
+    int size = 8 << 20;
+    setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &size, sizeof size);
+  }
+  [[nodiscard]] int port() const { return port_; }
+
+  // Reads every datagram arriving until `quiet` passes with nothing new or `limit` passes.
+  std::vector<OscDatagram> drain(std::chrono::milliseconds quiet,
+                                 std::chrono::milliseconds limit = std::chrono::seconds(10)) {
+    using Clock = std::chrono::steady_clock;
+    std::vector<OscDatagram> out;
+    const auto until = Clock::now() + limit;
+    std::vector<uint8_t> buf(65536);
+    while (Clock::now() < until) {
+      pollfd p{fd_, POLLIN, 0};
+      if (poll(&p, 1, static_cast<int>(quiet.count())) <= 0) break;
+      const ssize_t n = recv(fd_, buf.data(), buf.size(), 0);
+      if (n < 0) break;
+      out.push_back(decoder_.decode({buf.begin(), buf.begin() + n}));
+    }
+    return out;
+  }
+
+private:
+  OscDecoder decoder_;
+  int fd_ = -1;
+  int port_ = 0;
+};
+
+}  // namespace throng::test
