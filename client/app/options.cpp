@@ -1,0 +1,99 @@
+#include "options.hpp"
+
+#include <charconv>
+#include <map>
+
+#include <CLI/CLI.hpp>
+
+#include "errors.hpp"
+
+namespace throng::client_app {
+
+void add_options(CLI::App& app, Options& o) {
+  app.add_option("--server", o.server, "Server address HOST:PORT")->capture_default_str();
+  app.add_option("--snapshot", o.snapshot, "Render this saved snapshot file (no network)");
+  auto* headless = app.add_flag_callback(
+      "--headless", [&o] { o.display = Display::Headless; },
+      "Render offscreen (EGL, no display); the default is a window");
+  auto* window = app.add_flag_callback(
+      "--window", [&o] { o.display = Display::Window; }, "Open a window (GLFW)");
+  headless->excludes(window);
+  app.add_flag("--fullscreen", o.fullscreen, "Window: start full screen");
+  const std::map<std::string, Role> roles{{"spectator", Role::Spectator}, {"player", Role::Player}};
+  app.add_option("--role", o.role, "spectator watches, player steers its own leader")
+      ->transform(CLI::CheckedTransformer(roles, CLI::ignore_case))
+      ->capture_default_str();
+  app.add_option("--name", o.name, "Name the server shows operators")->capture_default_str();
+  app.add_option("--width", o.width, "Framebuffer width (px)")
+      ->check(CLI::Range(16, 8192))
+      ->capture_default_str();
+  app.add_option("--height", o.height, "Framebuffer height (px)")
+      ->check(CLI::Range(16, 8192))
+      ->capture_default_str();
+  app.add_option("--fps", o.fps, "Headless frame rate and the video's rate")
+      ->check(CLI::Range(1.0, 240.0))
+      ->capture_default_str();
+  app.add_option("--seconds", o.seconds, "Run length (0: headless 10 s, a window until closed)")
+      ->check(CLI::Range(0.0, 86400.0))
+      ->capture_default_str();
+  app.add_option("--png", o.png, "Write the last frame as PNG");
+  app.add_option("--video", o.video, "Headless: write every frame as .mp4 (H.264, else MPEG-4)");
+  app.add_option("--save-snapshot", o.save_snapshot, "Write the last frame as a snapshot file");
+  app.add_flag("--trails", o.trails, "Short trails behind tracked people and remote players");
+  app.add_flag_callback(
+      "--no-hud", [&o] { o.hud = false; }, "Hide the heads-up display");
+  app.add_flag("--follow", o.follow, "The camera follows the own leader (else a tracked leader)");
+  app.add_option("--msaa", o.msaa, "Multisample anti-aliasing samples (0: off)")
+      ->check(CLI::Range(0, 16))
+      ->capture_default_str();
+  app.add_option("--log-level", o.log_level, "Log level")
+      ->transform(CLI::IsMember({"trace", "debug", "info", "warn", "error", "critical", "off"},
+                                CLI::ignore_case))
+      ->capture_default_str();
+}
+
+void finish_options(Options& o) {
+  auto bad = [](const std::string& why) { throw AppError(ExitCode::BadOptions, why); };
+  if (o.display == Display::Window && !o.png.empty()) {
+    bad("--png is written by the headless client (--headless)");
+  }
+  if (o.from_snapshot()) {
+    if (!o.video.empty()) bad("--video records a live session; --snapshot renders one frame");
+    if (o.display == Display::Headless && o.png.empty()) {
+      bad("--snapshot FILE --headless needs --png OUT");
+    }
+    return;
+  }
+  if (!split_host_port(o.server, o.host, o.port)) {
+    bad("--server: expected HOST:PORT (or [IPv6]:PORT), got '" + o.server + "'");
+  }
+  if (o.display == Display::Window && !o.video.empty()) {
+    bad("--video is written by the headless client (--headless)");
+  }
+  if (o.display == Display::Headless && o.seconds <= 0) o.seconds = kDefaultHeadlessSeconds;
+}
+
+bool split_host_port(const std::string& text, std::string& host, uint16_t& port) {
+  std::string h, p;
+  if (!text.empty() && text.front() == '[') {  // [v6]:port
+    const auto close = text.find(']');
+    if (close == std::string::npos || close + 1 >= text.size() || text[close + 1] != ':')
+      return false;
+    h = text.substr(1, close - 1);
+    p = text.substr(close + 2);
+  } else {
+    const auto colon = text.rfind(':');
+    if (colon == std::string::npos || text.find(':') != colon) return false;
+    h = text.substr(0, colon);
+    p = text.substr(colon + 1);
+  }
+  if (h.empty() || p.empty()) return false;
+  unsigned value = 0;
+  const auto [end, ec] = std::from_chars(p.data(), p.data() + p.size(), value);
+  if (ec != std::errc{} || end != p.data() + p.size() || value == 0 || value > 65535) return false;
+  host = h;
+  port = static_cast<uint16_t>(value);
+  return true;
+}
+
+}  // namespace throng::client_app
