@@ -1,5 +1,6 @@
 #include "agent_pass.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <cstddef>
 #include <string>
@@ -12,105 +13,127 @@ namespace {
 // The quad each instance expands, in units of its own extent (set in the vertex shader).
 constexpr float kQuad[] = {-1, -1, 1, -1, -1, 1, 1, 1};
 
-// Per instance the vertex shader picks the body colour and how far the disc's decorations
-// reach (so llvmpipe shades no more pixels than the disc needs); the fragment shader layers,
-// back to front: outer marker, own-leader halo, team ring, body, heading mark.
-constexpr const char* kVertex = R"(#version 330 core
+// Per instance the vertex shader works out the disc's radii and colours and how far its
+// decorations reach (so llvmpipe shades no more pixels than the disc needs). A disc is
+// concentric layers, from outside in (radii in framebuffer pixels):
+//
+//   outer band  O0..O1   own-leader halo (yellow), followed (white) or remote marker (dashed)
+//   team ring   r..R1    the team's colour (R1 < 0: no team)
+//   body        0..r     kind's colour; a ghost: faint fill in a dashed rim
+//   heading     a dark stroke from 0.2 r to the rim along the heading
+//
+// The fragment shader is straight-line arithmetic on the distance from the centre: llvmpipe
+// runs both sides of a branch, so there are none, and dashes come from octant signs, not atan.
+// It is the bulk of a frame's cost at 10k agents, so it stays this small.
+//
+// Two ways to get the disc's square on screen, the same shading: POINTS (one vertex an agent,
+// gl_PointSize; llvmpipe rasterises a point as one rectangle, about twice as fast as an
+// instanced quad's two triangles) while discs are small, instanced QUADS when zoomed in past
+// the point size limit.
+constexpr const char* kVertex = R"(
 layout(location = 0) in vec2 a_corner;
 layout(location = 1) in vec2 a_pos;
 layout(location = 2) in float a_heading;
 layout(location = 3) in uvec4 a_attr;  // kind, team, flags, mark
 uniform vec2 u_center;
 uniform float u_scale;
-uniform vec2 u_viewport;
+uniform vec2 u_viewport;  // pixels the clip volume spans (the framebuffer + a margin for points)
 uniform float u_radius;
 uniform float u_min_radius;
 uniform sampler2D u_teams;
+flat out float v_extent;
+#ifndef POINTS
 out vec2 v_local;
-flat out float v_r;
-flat out float v_ring;
+#endif
+flat out vec4 v_geom;   // r, R1, O0, O1
+flat out vec4 v_mode;   // body alpha, ghost rim (0/1), outer band dashed (0/1), stroke width
 flat out vec2 v_dir;
 flat out vec3 v_body;
 flat out vec3 v_team;
-flat out uint v_style;
+flat out vec3 v_outer;
 void main() {
   uint kind = a_attr.x, team = a_attr.y, flags = a_attr.z, mark = a_attr.w;
   float r = max(u_radius * u_scale, u_min_radius);
   if ((flags & 1u) != 0u) r *= 1.15;  // leaders a little larger
-  float ring = max(2.0, 0.35 * r);
-  float extent = r + 1.0;
-  uint style = 0u;
+  float ring_outer = team != 0u ? r + max(2.0, 0.35 * r) : r;
+  vec4 mode = vec4(1.0, 0.0, 0.0, max(0.75, 0.14 * r));
   vec3 body = VIRTUAL;
   if (kind == 1u) {
     body = TRACKED;
-    if ((flags & 8u) != 0u) style |= 1u;  // ghost
+    if ((flags & 8u) != 0u) mode.xy = vec2(0.28, 1.0);  // ghost
   }
-  if (kind == 2u || (flags & 2u) != 0u) {
-    body = REMOTE;
-    style |= 4u;
-    extent = r * 1.9 + 3.0;
+  bool remote = kind == 2u || (flags & 2u) != 0u;
+  if (remote) body = REMOTE;
+  vec2 band = vec2(-10.0);
+  vec3 outer = MARKER;
+  if ((mark & 1u) != 0u) {
+    band = vec2(ring_outer + 1.5, ring_outer + 5.0);
+    outer = OWN;
+  } else if ((mark & 2u) != 0u) {
+    band = vec2(ring_outer + 2.5, ring_outer + 4.5);
+  } else if (remote) {
+    band = vec2(max(ring_outer + 1.5, r * 1.55), max(ring_outer + 3.5, r * 1.9 + 2.0));
+    mode.z = 1.0;
   }
-  if (team != 0u) {
-    style |= 2u;
-    extent = max(extent, r + ring + 1.0);
-  }
-  if ((mark & 1u) != 0u) { style |= 8u; extent = max(extent, r + ring + 6.0); }
-  if ((mark & 2u) != 0u) { style |= 16u; extent = max(extent, r + ring + 9.0); }
-  v_local = a_corner * extent;
-  v_r = r;
-  v_ring = ring;
+  float extent = max(ring_outer, band.y) + 1.0;
+  v_geom = vec4(r, team != 0u ? ring_outer : -10.0, band);
+  v_mode = mode;
   v_dir = vec2(cos(a_heading), sin(a_heading));
   v_body = body;
   v_team = texelFetch(u_teams, ivec2(int(team), 0), 0).rgb;
-  v_style = style;
-  vec2 p = (a_pos - u_center) * u_scale + v_local;
+  v_outer = outer;
+  vec2 p = (a_pos - u_center) * u_scale;
+  v_extent = extent;
+#ifdef POINTS
+  gl_PointSize = 2.0 * extent;
+#else
+  v_local = a_corner * extent;
+  p += v_local;
+#endif
   gl_Position = vec4(p * 2.0 / u_viewport, 0.0, 1.0);
 }
 )";
 
-constexpr const char* kFragment = R"(#version 330 core
+constexpr const char* kFragment = R"(
+flat in float v_extent;
+#ifndef POINTS
 in vec2 v_local;
-flat in float v_r;
-flat in float v_ring;
+#endif
+flat in vec4 v_geom;
+flat in vec4 v_mode;
 flat in vec2 v_dir;
 flat in vec3 v_body;
 flat in vec3 v_team;
-flat in uint v_style;
+flat in vec3 v_outer;
 out vec4 o_color;
-vec4 acc = vec4(0.0);  // premultiplied
-void over(vec3 c, float a) { acc = vec4(c * a, a) + acc * (1.0 - a); }
-// Coverage of the annulus inner..outer (pixels), antialiased over one pixel.
-float band(float d, float inner, float outer) {
-  return clamp(outer - d + 0.5, 0.0, 1.0) * clamp(d - inner + 0.5, 0.0, 1.0);
-}
-float dashes(int n) {
-  float t = atan(v_local.y, v_local.x) * (float(n) / 6.2831853);
-  return step(0.5, fract(t));
-}
 void main() {
-  float d = length(v_local);
-  float r = v_r;
-  float outer = r;
-  if ((v_style & 2u) != 0u) outer = r + v_ring;
-  if ((v_style & 16u) != 0u) over(MARKER, band(d, outer + 6.0, outer + 8.0));
-  if ((v_style & 8u) != 0u) over(OWN, band(d, outer + 1.5, outer + 5.0));
-  if ((v_style & 4u) != 0u) over(MARKER, band(d, r * 1.55, r * 1.9 + 2.0) * dashes(8));
-  if ((v_style & 2u) != 0u) over(v_team, band(d, r - 0.5, outer));
-  if ((v_style & 1u) != 0u) {
-    // A ghost: a faint fill inside a dashed rim, so a lost person reads as "still here?".
-    over(v_body, 0.28 * band(d, -1.0, r));
-    over(v_body, band(d, r - max(1.5, 0.22 * r), r) * dashes(10));
-  } else {
-    over(v_body, band(d, -1.0, r));
-  }
-  // Heading: a dark stroke from near the centre to the rim.
-  float along = dot(v_local, v_dir);
-  float across = abs(dot(v_local, vec2(-v_dir.y, v_dir.x)));
-  float w = max(0.75, 0.14 * r);
-  float stroke = clamp(w - across + 0.5, 0.0, 1.0) * step(0.2 * r, along) * step(along, r - 0.5);
-  over(v_body * 0.35, stroke * ((v_style & 1u) != 0u ? 0.8 : 1.0));
-  if (acc.a < 0.004) discard;
-  o_color = acc;
+#ifdef POINTS
+  vec2 q = (gl_PointCoord * 2.0 - 1.0) * vec2(v_extent, -v_extent);  // y up
+#else
+  vec2 q = v_local;
+#endif
+  float d = length(q);
+  // Outside every layer: llvmpipe skips the rest for a block of pixels all discarded here.
+  if (d > v_extent - 0.5) discard;
+  float r = v_geom.x;
+  // Eight dashes round the disc: alternate octants (signs and |x| > |y|).
+  float dash = float((q.x > 0.0) != (q.y > 0.0) != (abs(q.x) > abs(q.y)));
+  // Coverages, antialiased over one pixel.
+  float body = clamp(r - d + 0.5, 0.0, 1.0);
+  float ring = clamp(v_geom.y - d + 0.5, 0.0, 1.0);
+  float band = clamp(v_geom.w - d + 0.5, 0.0, 1.0) * clamp(d - v_geom.z + 0.5, 0.0, 1.0) *
+               mix(1.0, dash, v_mode.z);
+  float along = dot(q, v_dir);
+  float across = abs(dot(q, vec2(-v_dir.y, v_dir.x)));
+  float stroke = clamp(v_mode.w - across + 0.5, 0.0, 1.0) * clamp(along - 0.2 * r + 0.5, 0.0, 1.0);
+  float rim = v_mode.y * dash * clamp(d - r + max(1.5, 0.22 * r) + 0.5, 0.0, 1.0);
+  float body_alpha = max(v_mode.x, max(rim, stroke));
+  vec3 body_rgb = v_body * (1.0 - 0.65 * stroke);
+  // Premultiplied, inner layers over outer ones.
+  vec4 c = vec4(v_outer, 1.0) * band;
+  c = mix(c, vec4(v_team, 1.0), ring);
+  c = mix(c, vec4(body_rgb, 1.0) * body_alpha, body);
+  o_color = c;
 }
 )";
 
@@ -168,41 +191,64 @@ uint32_t fallback_team_colour(unsigned id) {
 
 }  // namespace
 
-AgentPass::AgentPass() {
-  program_ =
-      gl::make_program("agents", with_colours(kVertex).c_str(), with_colours(kFragment).c_str());
-  u_center_ = glGetUniformLocation(program_, "u_center");
-  u_scale_ = glGetUniformLocation(program_, "u_scale");
-  u_viewport_ = glGetUniformLocation(program_, "u_viewport");
-  u_radius_ = glGetUniformLocation(program_, "u_radius");
-  u_min_radius_ = glGetUniformLocation(program_, "u_min_radius");
-  glUseProgram(program_);
-  glUniform1i(glGetUniformLocation(program_, "u_teams"), 0);
+AgentPass::Program AgentPass::make(bool points) {
+  const std::string head =
+      std::string("#version 330 core\n") + (points ? "#define POINTS 1\n" : "");
+  Program p;
+  p.id = gl::make_program(points ? "agents (points)" : "agents (quads)",
+                          (head + with_colours(kVertex)).c_str(),
+                          (head + with_colours(kFragment)).c_str());
+  p.center = glGetUniformLocation(p.id, "u_center");
+  p.scale = glGetUniformLocation(p.id, "u_scale");
+  p.viewport = glGetUniformLocation(p.id, "u_viewport");
+  p.radius = glGetUniformLocation(p.id, "u_radius");
+  p.min_radius = glGetUniformLocation(p.id, "u_min_radius");
+  glUseProgram(p.id);
+  glUniform1i(glGetUniformLocation(p.id, "u_teams"), 0);
+  return p;
+}
 
-  glGenVertexArrays(1, &vao_);
-  glBindVertexArray(vao_);
+AgentPass::AgentPass() {
+  points_ = make(true);
+  quads_ = make(false);
+  GLfloat range[2] = {1, 1};
+  glGetFloatv(GL_POINT_SIZE_RANGE, range);
+  max_point_px_ = range[1];
+  GLint dims[2] = {0, 0};
+  glGetIntegerv(GL_MAX_VIEWPORT_DIMS, dims);
+  max_viewport_ = std::min(dims[0], dims[1]);
+
   glGenBuffers(1, &quad_vbo_);
   glBindBuffer(GL_ARRAY_BUFFER, quad_vbo_);
   glBufferData(GL_ARRAY_BUFFER, sizeof kQuad, kQuad, GL_STATIC_DRAW);
-  glEnableVertexAttribArray(0);
-  glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
-
-  // The instance buffer is AgentInstance itself: x, y at 4, heading at 12, 4 bytes at 16.
   glGenBuffers(1, &instance_vbo_);
-  glBindBuffer(GL_ARRAY_BUFFER, instance_vbo_);
-  constexpr auto stride = static_cast<GLsizei>(sizeof(AgentInstance));
-  glEnableVertexAttribArray(1);
-  glVertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, stride,
-                        reinterpret_cast<const void*>(offsetof(AgentInstance, x)));
-  glVertexAttribDivisor(1, 1);
-  glEnableVertexAttribArray(2);
-  glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride,
-                        reinterpret_cast<const void*>(offsetof(AgentInstance, heading)));
-  glVertexAttribDivisor(2, 1);
-  glEnableVertexAttribArray(3);
-  glVertexAttribIPointer(3, 4, GL_UNSIGNED_BYTE, stride,
-                         reinterpret_cast<const void*>(offsetof(AgentInstance, kind)));
-  glVertexAttribDivisor(3, 1);
+  // The instance buffer is AgentInstance itself: x, y at 4, heading at 12, 4 bytes at 16. The
+  // points VAO reads it per vertex, the quads VAO per instance.
+  for (const bool points : {true, false}) {
+    GLuint& vao = points ? points_vao_ : quads_vao_;
+    const GLuint divisor = points ? 0 : 1;
+    glGenVertexArrays(1, &vao);
+    glBindVertexArray(vao);
+    if (!points) {
+      glBindBuffer(GL_ARRAY_BUFFER, quad_vbo_);
+      glEnableVertexAttribArray(0);
+      glVertexAttribPointer(0, 2, GL_FLOAT, GL_FALSE, 0, nullptr);
+    }
+    glBindBuffer(GL_ARRAY_BUFFER, instance_vbo_);
+    constexpr auto stride = static_cast<GLsizei>(sizeof(AgentInstance));
+    glEnableVertexAttribArray(1);
+    glVertexAttribPointer(1, 2, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(AgentInstance, x)));
+    glVertexAttribDivisor(1, divisor);
+    glEnableVertexAttribArray(2);
+    glVertexAttribPointer(2, 1, GL_FLOAT, GL_FALSE, stride,
+                          reinterpret_cast<const void*>(offsetof(AgentInstance, heading)));
+    glVertexAttribDivisor(2, divisor);
+    glEnableVertexAttribArray(3);
+    glVertexAttribIPointer(3, 4, GL_UNSIGNED_BYTE, stride,
+                           reinterpret_cast<const void*>(offsetof(AgentInstance, kind)));
+    glVertexAttribDivisor(3, divisor);
+  }
   glBindVertexArray(0);
 
   glGenTextures(1, &team_tex_);
@@ -217,8 +263,10 @@ AgentPass::~AgentPass() {
   glDeleteTextures(1, &team_tex_);
   glDeleteBuffers(1, &instance_vbo_);
   glDeleteBuffers(1, &quad_vbo_);
-  glDeleteVertexArrays(1, &vao_);
-  glDeleteProgram(program_);
+  glDeleteVertexArrays(1, &points_vao_);
+  glDeleteVertexArrays(1, &quads_vao_);
+  glDeleteProgram(points_.id);
+  glDeleteProgram(quads_.id);
 }
 
 void AgentPass::set_teams(const std::vector<FloorPlan::Team>& teams) {
@@ -247,19 +295,40 @@ void AgentPass::draw(std::span<const AgentInstance> agents, const View2D& view) 
                  nullptr, GL_STREAM_DRAW);
     glBufferSubData(GL_ARRAY_BUFFER, 0, bytes, agents.data());
   }
-  glUseProgram(program_);
-  glUniform2f(u_center_, view.center_x, view.center_y);
-  glUniform1f(u_scale_, view.px_per_m);
-  glUniform2f(u_viewport_, static_cast<float>(view.width), static_cast<float>(view.height));
-  glUniform1f(u_radius_, palette::kRadiusM);
-  glUniform1f(u_min_radius_, palette::kMinRadiusPx);
+  // The largest square a disc needs (the vertex shader's extent at its most decorated).
+  const float r = std::max(palette::kRadiusM * view.px_per_m, palette::kMinRadiusPx) * 1.15f;
+  const float extent = std::max(1.35f * r + 5.0f, 1.9f * r + 2.0f) + 2.0f;
+  const int margin = static_cast<int>(std::ceil(extent));
+  // Points are clipped by their centre: widen the viewport by the largest radius so a disc
+  // whose centre is just off the framebuffer still shows its part (GL discards pixels outside
+  // the framebuffer anyway).
+  const bool points = 2 * extent <= std::min(max_point_px_, kMaxPointPx) &&
+                      std::max(view.width, view.height) + 2 * margin <= max_viewport_;
+  const Program& p = points ? points_ : quads_;
+  const int m = points ? margin : 0;
+  glViewport(-m, -m, view.width + 2 * m, view.height + 2 * m);
+  glUseProgram(p.id);
+  glUniform2f(p.center, view.center_x, view.center_y);
+  glUniform1f(p.scale, view.px_per_m);
+  glUniform2f(p.viewport, static_cast<float>(view.width + 2 * m),
+              static_cast<float>(view.height + 2 * m));
+  glUniform1f(p.radius, palette::kRadiusM);
+  glUniform1f(p.min_radius, palette::kMinRadiusPx);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, team_tex_);
   glEnable(GL_BLEND);
   glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);  // the fragment shader writes premultiplied
-  glBindVertexArray(vao_);
-  glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, static_cast<GLsizei>(agents.size()));
+  const auto count = static_cast<GLsizei>(agents.size());
+  if (points) {
+    glEnable(GL_PROGRAM_POINT_SIZE);
+    glBindVertexArray(points_vao_);
+    glDrawArrays(GL_POINTS, 0, count);
+  } else {
+    glBindVertexArray(quads_vao_);
+    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count);
+  }
   glBindVertexArray(0);
+  glViewport(0, 0, view.width, view.height);
 }
 
 }  // namespace throng::render

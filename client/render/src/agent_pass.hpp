@@ -21,9 +21,19 @@ public:
   void set_teams(const std::vector<FloorPlan::Team>& teams);  // uploads only on change
   void draw(std::span<const AgentInstance> agents, const View2D& view);
 
+  // Discs up to this size (px) are drawn as points, larger ones as instanced quads.
+  static constexpr float kMaxPointPx = 128.0f;
+
 private:
-  GLuint program_ = 0, vao_ = 0, quad_vbo_ = 0, instance_vbo_ = 0, team_tex_ = 0;
-  GLint u_center_ = -1, u_scale_ = -1, u_viewport_ = -1, u_radius_ = -1, u_min_radius_ = -1;
+  struct Program {
+    GLuint id = 0;
+    GLint center = -1, scale = -1, viewport = -1, radius = -1, min_radius = -1;
+  };
+  static Program make(bool points);
+  Program points_, quads_;
+  GLuint points_vao_ = 0, quads_vao_ = 0, quad_vbo_ = 0, instance_vbo_ = 0, team_tex_ = 0;
+  float max_point_px_ = 1;
+  int max_viewport_ = 0;
   std::size_t capacity_ = 0;         // instances the buffer holds
   std::vector<uint32_t> team_rgba_;  // what the texture holds
 };
