@@ -1,6 +1,6 @@
-add_executable(throng-server main.cpp metrics_runtime.cpp net_runtime.cpp vision_runtime.cpp)
+add_executable(throng-server main.cpp metrics_runtime.cpp net_runtime.cpp tuio_runtime.cpp vision_runtime.cpp)
 target_link_libraries(throng-server PRIVATE throng::sim throng::scene throng::net throng::vision throng::ops
-                                            throng::director throng::record throng::fusion spdlog::spdlog
+                                            throng::director throng::record throng::fusion throng::tuio spdlog::spdlog
                                             nlohmann_json::nlohmann_json
                                             CLI11::CLI11)
 target_compile_definitions(throng-server PRIVATE THRONG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")

@@ -18,14 +18,17 @@
 // --replay FILE runs a recording instead: the same inputs, tick by tick, with no network and
 // no camera, checking the world's state hash after every tick (docs/game.md).
 //
+// --tuio HOST:PORT[,…] sends the people (and --tuio-agents N virtual agents) as TUIO 1.1 and
+// the show's events as OSC to installation tools, from a thread of its own (docs/tuio.md).
+//
 // All logging goes to stderr (spdlog), which keeps stdout free for machine-readable output.
 //
 // Exit codes: 0 done or stopped by SIGINT/SIGTERM, 2 scene not loadable, 3 world not
-// creatable, 4 network or HTTP not startable (port in use, bad --bind address, snapshot rate
-// that does not divide the tick rate), 5 a camera that can never work (malformed source URI,
-// missing or broken camera file or vision config), 6 a replay that diverged from its recording
-// or a recording that cannot be read or written, 1 unexpected exception; bad command lines exit
-// with CLI11's codes.
+// creatable, 4 network, HTTP or TUIO not startable (port in use, bad --bind address, snapshot
+// rate that does not divide the tick rate, a --tuio destination that does not parse or
+// resolve), 5 a camera that can never work (malformed source URI, missing or broken camera
+// file or vision config), 6 a replay that diverged from its recording or a recording that
+// cannot be read or written, 1 unexpected exception; bad command lines exit with CLI11's codes.
 
 #include <algorithm>
 #include <chrono>
@@ -55,6 +58,7 @@
 #include "throng/sim/scene.hpp"
 #include "throng/sim/status.hpp"
 #include "throng/sim/world.hpp"
+#include "tuio_runtime.hpp"
 #include "vision_runtime.hpp"
 
 namespace {
@@ -92,6 +96,7 @@ struct Options {
   throng::app::NetOptions net;
   throng::app::VisionOptions vision;
   throng::app::HttpOptions http;
+  throng::app::TuioOptions tuio;
   std::string mode;                  // --mode: replaces the scene's game mode
   std::string record;                // --record FILE
   std::string replay;                // --replay FILE
@@ -177,6 +182,7 @@ void add_options(CLI::App& app, Options& options) {
   throng::app::add_net_options(app, options.net);
   throng::app::add_vision_options(app, options.vision);
   throng::app::add_http_options(app, options.http);
+  throng::app::add_tuio_options(app, options.tuio);
 }
 
 void configure_logging(const std::string& level_name) {
@@ -422,6 +428,7 @@ struct Attachments {
   throng::app::ServerMetrics* metrics = nullptr;
   throng::record::Recorder* recorder = nullptr;
   throng::game::TrajectoryWriter* trajectories = nullptr;
+  throng::app::TuioLink* tuio = nullptr;
 };
 
 void deliver(throng::game::Outbox outbox, throng::net::Server& server) {
@@ -503,15 +510,16 @@ RunTotals run_loop(Director& director, const Options& options, const Attachments
       }
     }
     if (a.trajectories && index % options.trajectory_interval == 0) a.trajectories->write(director);
+    throng::game::Outbox outbox = director.take_outbox();
+    throng::protocol::ViewPtr view;  // one snapshot for the network and TUIO alike
+    if (a.net && director.wire_tick() % a.net->ticks_per_snapshot == 0) view = director.snapshot();
+    if (a.tuio) a.tuio->after_tick(director, outbox.events, view);
     if (a.net) {
-      deliver(director.take_outbox(), *a.net->server);
-      if (director.wire_tick() % a.net->ticks_per_snapshot == 0) {
-        auto view = director.snapshot();
+      deliver(std::move(outbox), *a.net->server);
+      if (view) {
         const uint32_t tick = view->tick;
         a.net->server->publish(throng::net::Frame{tick, unix_us_now(), std::move(view)});
       }
-    } else {
-      (void)director.take_outbox();
     }
     const Clock::time_point tick_end = Clock::now();
     const double tick_ms = ms_between(tick_start, tick_end);
@@ -649,6 +657,12 @@ int run(const Options& options) {
                  options.net.vision_secret.empty() ? "" : ", remote vision admitted");
   }
 
+  auto tuio = throng::app::TuioLink::start(scene->desc, options.tuio);
+  if (!tuio) {
+    spdlog::error("cannot start tuio: {}", tuio.error().message);
+    return kExitNetError;
+  }
+
   auto vision = throng::app::VisionLink::start(scene->desc, options.vision);
   if (!vision) {
     spdlog::error("cannot start vision: {}", vision.error().message);
@@ -687,12 +701,17 @@ int run(const Options& options) {
   a.metrics = &metrics;
   a.recorder = recorder.get();
   a.trajectories = trajectories.get();
+  a.tuio = tuio->get();
   const Clock::time_point start = Clock::now();
   const RunTotals totals = run_loop(**director, options, a);
   const double wall_s = seconds_between(start, Clock::now());
   log_summary(**director, totals, wall_s);
   if (net) {
     spdlog::info("net: {}", throng::app::net_status(net->server->counters(), {}, wall_s));
+  }
+  if (*tuio) {
+    (*tuio)->flush();
+    spdlog::info("tuio: {}", (*tuio)->summary());
   }
   if (recorder) {
     if (auto st = recorder->finish((*director)->state_hash()); !st.ok()) {

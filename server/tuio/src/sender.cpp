@@ -83,6 +83,16 @@ sim::Status bad_item(std::string_view item, std::string_view why) {
   return bad(std::move(m));
 }
 
+std::string numeric_address(const sockaddr* sa) {
+  char text[INET6_ADDRSTRLEN] = {};
+  const void* raw =
+      sa->sa_family == AF_INET
+          ? static_cast<const void*>(&reinterpret_cast<const sockaddr_in*>(sa)->sin_addr)
+          : static_cast<const void*>(&reinterpret_cast<const sockaddr_in6*>(sa)->sin6_addr);
+  if (::inet_ntop(sa->sa_family, raw, text, sizeof text) == nullptr) return {};
+  return text;
+}
+
 }  // namespace
 
 std::string Endpoint::text() const {
@@ -152,17 +162,15 @@ sim::Result<UdpDestination> open_udp(const Endpoint& endpoint) {
       ::close(fd);
       continue;
     }
-    char numeric[INET6_ADDRSTRLEN] = {};
-    const void* raw =
-        ai->ai_family == AF_INET
-            ? static_cast<const void*>(&reinterpret_cast<const sockaddr_in*>(ai->ai_addr)->sin_addr)
-            : static_cast<const void*>(
-                  &reinterpret_cast<const sockaddr_in6*>(ai->ai_addr)->sin6_addr);
-    ::inet_ntop(ai->ai_family, raw, numeric, sizeof numeric);
     UdpDestination d;
     d.transport = std::make_unique<UdpTransport>(fd);
     d.loopback = is_loopback(ai->ai_addr);
-    d.address = numeric;
+    d.address = numeric_address(ai->ai_addr);
+    sockaddr_storage local{};
+    socklen_t local_length = sizeof local;
+    if (::getsockname(fd, reinterpret_cast<sockaddr*>(&local), &local_length) == 0) {
+      d.local_address = numeric_address(reinterpret_cast<const sockaddr*>(&local));
+    }
     ::freeaddrinfo(found);
     return d;
   }
@@ -179,6 +187,7 @@ sim::Result<std::vector<Destination>> open_destinations(const std::vector<Endpoi
     Destination d;
     d.name = e.text();
     d.transport = std::move(udp->transport);
+    d.local_address = udp->local_address;
     d.max_datagram_bytes = max_datagram_bytes != 0 ? max_datagram_bytes
                            : udp->loopback         ? kLoopbackDatagramBytes
                                                    : kNetworkDatagramBytes;
@@ -200,6 +209,7 @@ sim::Result<std::unique_ptr<Sender>> Sender::start(const protocol::Quantization&
     if (!d.transport) return bad("tuio destination " + d.name + ": no transport");
     EncoderConfig ec = config.encoder;
     ec.max_datagram_bytes = d.max_datagram_bytes;
+    if (ec.host.empty()) ec.host = d.local_address.empty() ? "localhost" : d.local_address;
     if (auto st = validate(ec); !st.ok()) return st;
     dests.push_back(Dest{d.name, std::move(d.transport), Encoder(q, std::move(ec))});
   }

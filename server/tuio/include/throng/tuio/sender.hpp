@@ -64,7 +64,8 @@ public:
 struct UdpDestination {
   std::unique_ptr<Transport> transport;
   bool loopback = false;
-  std::string address;  // numeric, as resolved
+  std::string address;        // the destination's, numeric, as resolved
+  std::string local_address;  // ours, as the destination sees it (source names' "@address")
 };
 sim::Result<UdpDestination> open_udp(const Endpoint& endpoint);
 
@@ -77,7 +78,9 @@ struct Pacing {
 };
 
 struct SenderConfig {
-  EncoderConfig encoder;  // max_datagram_bytes is set per destination (Destination)
+  // max_datagram_bytes is set per destination (Destination); an empty host becomes each
+  // destination's local_address.
+  EncoderConfig encoder;
   Pacing pacing;
   size_t max_pending_events = 1024;
 };
@@ -86,6 +89,7 @@ struct Destination {
   std::string name;  // for people: "127.0.0.1:3333"
   std::unique_ptr<Transport> transport;
   size_t max_datagram_bytes = kLoopbackDatagramBytes;
+  std::string local_address;  // for source names when the config has no host
 };
 
 // Opens every endpoint; the datagram limit is 4,000 bytes for loopback addresses, 1,400
