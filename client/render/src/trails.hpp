@@ -16,7 +16,7 @@ namespace throng::render {
 class Trails {
 public:
   static constexpr std::size_t kMaxTrails = 4096;  // agents with a trail at once
-  static constexpr double kMinStep_s = 1.0 / 30;   // at most this often a new point
+  static constexpr double kMinStep_s = 0.025;      // at most this often a new point (30 fps: all)
 
   explicit Trails(float seconds) : seconds_(seconds) {}
   // Appends the agents' positions at `time_s`; forgets agents missing from `agents` and

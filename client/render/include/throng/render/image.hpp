@@ -5,6 +5,8 @@
 #include <span>
 #include <string>
 
+#include "throng/render/frame.hpp"  // RenderError
+
 namespace throng::render {
 
 // rgb: width*height*3 bytes, top row first (HeadlessContext::read_rgb). Throws RenderError
