@@ -31,50 +31,29 @@ std::string egl_error(const char* what) {
   return std::string("headless GL: ") + what + " failed (EGL error " + buf + ")";
 }
 
-// One EGL display per process, shared by every context: eglTerminate would end the other
-// contexts on it, so it is initialised by the first context and terminated by the last.
-struct SharedDisplay {
-  std::mutex mutex;
-  EGLDisplay display = EGL_NO_DISPLAY;
-  int users = 0;
-};
-SharedDisplay& shared_display() {
-  static SharedDisplay shared;
-  return shared;
-}
-
+// One EGL display per process, initialised by the first context and kept: eglTerminate would
+// end every other context on it, and it unloads Mesa's driver, whose allocations LeakSanitizer
+// then reports from an unknown module (tests/lsan.supp can only name loaded libraries).
 EGLDisplay acquire_display() {
-  SharedDisplay& shared = shared_display();
-  std::lock_guard lock(shared.mutex);
-  if (shared.users == 0) {
-    const char* client_ext = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
-    if (client_ext == nullptr ||
-        std::strstr(client_ext, "EGL_MESA_platform_surfaceless") == nullptr)
-      throw RenderError(
-          "headless GL: EGL has no surfaceless platform (EGL_MESA_platform_surfaceless)");
-    auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
-        eglGetProcAddress("eglGetPlatformDisplayEXT"));
-    if (get_platform_display == nullptr)
-      throw RenderError("headless GL: no eglGetPlatformDisplayEXT");
-    EGLDisplay display =
-        get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
-    if (display == EGL_NO_DISPLAY) throw RenderError(egl_error("eglGetPlatformDisplayEXT"));
-    if (eglInitialize(display, nullptr, nullptr) != EGL_TRUE)
-      throw RenderError(egl_error("eglInitialize"));
-    shared.display = display;
-  }
-  ++shared.users;
-  return shared.display;
-}
-
-void release_display() {
-  SharedDisplay& shared = shared_display();
-  std::lock_guard lock(shared.mutex);
-  if (--shared.users == 0) {
-    eglTerminate(shared.display);
-    eglReleaseThread();
-    shared.display = EGL_NO_DISPLAY;
-  }
+  static std::mutex mutex;
+  static EGLDisplay shared = EGL_NO_DISPLAY;
+  std::lock_guard lock(mutex);
+  if (shared != EGL_NO_DISPLAY) return shared;
+  const char* client_ext = eglQueryString(EGL_NO_DISPLAY, EGL_EXTENSIONS);
+  if (client_ext == nullptr || std::strstr(client_ext, "EGL_MESA_platform_surfaceless") == nullptr)
+    throw RenderError(
+        "headless GL: EGL has no surfaceless platform (EGL_MESA_platform_surfaceless)");
+  auto get_platform_display = reinterpret_cast<PFNEGLGETPLATFORMDISPLAYEXTPROC>(
+      eglGetProcAddress("eglGetPlatformDisplayEXT"));
+  if (get_platform_display == nullptr)
+    throw RenderError("headless GL: no eglGetPlatformDisplayEXT");
+  EGLDisplay display =
+      get_platform_display(EGL_PLATFORM_SURFACELESS_MESA, EGL_DEFAULT_DISPLAY, nullptr);
+  if (display == EGL_NO_DISPLAY) throw RenderError(egl_error("eglGetPlatformDisplayEXT"));
+  if (eglInitialize(display, nullptr, nullptr) != EGL_TRUE)
+    throw RenderError(egl_error("eglInitialize"));
+  shared = display;
+  return shared;
 }
 
 void check_size(int width, int height) {
@@ -174,7 +153,6 @@ HeadlessContext::HeadlessContext(int width, int height, int msaa_samples)
       eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
       eglDestroyContext(impl_->display, impl_->context);
     }
-    release_display();
     throw;
   }
 }
@@ -184,7 +162,6 @@ HeadlessContext::~HeadlessContext() {
     impl_->free_framebuffers();
   eglMakeCurrent(impl_->display, EGL_NO_SURFACE, EGL_NO_SURFACE, EGL_NO_CONTEXT);
   eglDestroyContext(impl_->display, impl_->context);
-  release_display();
 }
 
 void HeadlessContext::resize(int width, int height) {

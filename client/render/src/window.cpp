@@ -17,9 +17,11 @@
 namespace throng::render {
 namespace {
 
-// GLFW is initialised with the first window and terminated with the last.
+// GLFW is initialised with the first window and kept for the process: glfwTerminate unloads
+// the GL driver (Mesa's allocations would then be reported by LeakSanitizer from an unknown
+// module, which tests/lsan.supp cannot name), and a later window would pay its start again.
 std::mutex glfw_mutex;
-int glfw_users = 0;
+bool glfw_ready = false;
 std::string glfw_last_error;
 
 void on_error(int code, const char* description) {
@@ -109,17 +111,14 @@ void on_button(GLFWwindow* w, int button, int action, int /*mods*/) {
 Window::Window(const WindowOptions& options) : impl_(std::make_unique<Impl>()) {
   {
     std::lock_guard lock(glfw_mutex);
-    if (glfw_users == 0) {
+    if (!glfw_ready) {
       glfwSetErrorCallback(on_error);
       if (glfwInit() != GLFW_TRUE)
         throw RenderError("window: cannot initialise GLFW (no display?): " + glfw_last_error);
+      glfw_ready = true;
     }
-    ++glfw_users;
   }
-  auto fail = [this](const std::string& what) {
-    if (impl_->window != nullptr) glfwDestroyWindow(impl_->window);
-    std::lock_guard lock(glfw_mutex);
-    if (--glfw_users == 0) glfwTerminate();
+  auto fail = [](const std::string& what) {
     throw RenderError("window: " + what + ": " + glfw_last_error);
   };
   glfwDefaultWindowHints();
@@ -143,11 +142,7 @@ Window::Window(const WindowOptions& options) : impl_(std::make_unique<Impl>()) {
   if (options.fullscreen) set_fullscreen(true);
 }
 
-Window::~Window() {
-  glfwDestroyWindow(impl_->window);
-  std::lock_guard lock(glfw_mutex);
-  if (--glfw_users == 0) glfwTerminate();
-}
+Window::~Window() { glfwDestroyWindow(impl_->window); }
 
 WindowInput Window::poll() {
   glfwPollEvents();

@@ -27,7 +27,7 @@ struct WindowInput {
 };
 
 // One window per process at a time is the intended use (GLFW is initialised with the first
-// window and terminated with the last). Its context is current on the creating thread.
+// window and kept until the process ends). Its context is current on the creating thread.
 class Window {
 public:
   explicit Window(const WindowOptions& options);  // throws RenderError (no display...)
