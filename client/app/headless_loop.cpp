@@ -2,6 +2,7 @@
 // --seconds, each frame (repeated when rendering fell behind) into the video; the last frame
 // into the PNG and the snapshot file.
 
+#include <algorithm>
 #include <chrono>
 #include <csignal>
 #include <optional>
@@ -53,6 +54,11 @@ void run_headless(const Options& o) {
   FramePacer pacer(o.fps, o.seconds);
   std::vector<uint8_t> rgb;
   size_t rendered = 0;
+  // Where a frame's time goes (ms, summed): the demo picks sizes and rates from these.
+  double draw_ms = 0, encode_ms = 0;
+  auto ms_since = [](Clock::time_point t) {
+    return std::chrono::duration<double, std::milli>(Clock::now() - t).count();
+  };
   const auto start = Clock::now();
   double last_s = 0;
   while (!pacer.done() && !stop_requested()) {
@@ -61,13 +67,19 @@ void run_headless(const Options& o) {
     const double t = std::chrono::duration<double>(Clock::now() - start).count();
     const auto frame = live_frame(live, camera, toggles, t, static_cast<float>(t - last_s));
     last_s = t;
+    auto phase = Clock::now();
     context->bind();
     renderer->draw(frame);
     ++rendered;
     const size_t copies = pacer.fill(t);
     if (video) {
-      context->read_rgb(rgb);
+      context->read_rgb(rgb);  // waits for the GPU (llvmpipe: the drawing itself)
+      draw_ms += ms_since(phase);
+      phase = Clock::now();
       video->write(rgb, copies);
+      encode_ms += ms_since(phase);
+    } else {
+      draw_ms += ms_since(phase);
     }
     if (live.refused()) {
       throw AppError(ExitCode::Refused, "the server refused this client: " + live.reason());
@@ -75,13 +87,28 @@ void run_headless(const Options& o) {
   }
   const double seconds = std::chrono::duration<double>(Clock::now() - start).count();
   std::string extra;
+  const double n = static_cast<double>(std::max<size_t>(1, rendered));
+  extra = fmt::format(", draw {:.1f} ms/frame", draw_ms / n);
   if (video) {
     // Slots not reached (stopped early) stay unwritten: the video is as long as the run was.
+    const auto phase = Clock::now();
     video->close();
-    extra = ", video " + std::to_string(video->frames()) + " frames (" + video->codec() + ")";
+    encode_ms += ms_since(phase);
+    extra += fmt::format(", encode {:.1f} ms/frame, video {} frames ({})", encode_ms / n,
+                         video->frames(), video->codec());
     spdlog::info("wrote {} ({} frames at {} fps)", o.video, video->frames(), o.fps);
   }
   if (!o.png.empty()) {
+    if (o.png_width != o.width || o.png_height != o.height) {
+      // The last moment drawn once more at the PNG's size (the camera refits or keeps its
+      // target at the new size; one frame's difference from the video's last frame).
+      context->resize(o.png_width, o.png_height);
+      camera.resize(o.png_width, o.png_height);
+      const double t = std::chrono::duration<double>(Clock::now() - start).count();
+      const auto frame = live_frame(live, camera, toggles, t, static_cast<float>(t - last_s));
+      context->bind();
+      renderer->draw(frame);
+    }
     context->read_rgb(rgb);
     write_png_output(o.png, context->width(), context->height(), rgb);
   }

@@ -49,9 +49,13 @@ void HudCounters::network(double now_s, const client::ClientStats& stats,
 }
 
 void HudCounters::set_teams(std::span<const protocol::TeamInfo> teams) {
+  names_.clear();
   for (const auto& t : teams) {
     if (t.id == 0) continue;
-    team(t.id).name = t.name;
+    names_.emplace_back(t.id, t.name);
+    for (auto& scored : scores_) {
+      if (scored.id == t.id) scored.name = t.name;
+    }
   }
 }
 
@@ -62,6 +66,9 @@ render::HudTeam& HudCounters::team(uint8_t id) {
   render::HudTeam t;
   t.id = id;
   t.name = "team " + std::to_string(id);
+  for (const auto& [known, name] : names_) {
+    if (known == id) t.name = name;
+  }
   scores_.push_back(t);
   return scores_.back();
 }

@@ -9,6 +9,7 @@
 #include <mutex>
 #include <span>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "throng/client/session.hpp"
@@ -38,7 +39,8 @@ public:
   void frame(double now_s);  // one frame drawn at now_s
   // The session's counters at now_s; `ages_ms`: snapshot ages received since the last call.
   void network(double now_s, const client::ClientStats& stats, std::span<const float> ages_ms);
-  // The scene's teams (from Welcome): their names, in the scene's order, score 0 until told.
+  // The scene's teams (from Welcome): the names scores are shown with. The scene lists its
+  // whole palette (dozens of teams), so only teams that have scored appear on the HUD.
   void set_teams(std::span<const protocol::TeamInfo> teams);
   void event(const protocol::Event& e);
 
@@ -63,7 +65,8 @@ private:
   float rtt_ms_ = 0;
   float age_ms_ = 0;
   std::string mode_;
-  std::vector<render::HudTeam> scores_;
+  std::vector<render::HudTeam> scores_;  // in the order they first scored
+  std::vector<std::pair<uint8_t, std::string>> names_;
   std::deque<std::string> lines_;
 };
 

@@ -37,6 +37,10 @@ void add_options(CLI::App& app, Options& o) {
       ->check(CLI::Range(0.0, 86400.0))
       ->capture_default_str();
   app.add_option("--png", o.png, "Write the last frame as PNG");
+  app.add_option("--png-width", o.png_width, "Headless: the PNG's width (0: --width)")
+      ->check(CLI::Range(0, 8192));
+  app.add_option("--png-height", o.png_height, "Headless: the PNG's height (0: --height)")
+      ->check(CLI::Range(0, 8192));
   app.add_option("--video", o.video, "Headless: write every frame as .mp4 (H.264, else MPEG-4)");
   app.add_option("--save-snapshot", o.save_snapshot, "Write the last frame as a snapshot file");
   app.add_flag("--trails", o.trails, "Short trails behind tracked people and remote players");
@@ -71,6 +75,11 @@ void finish_options(Options& o) {
     bad("--video is written by the headless client (--headless)");
   }
   if (o.display == Display::Headless && o.seconds <= 0) o.seconds = kDefaultHeadlessSeconds;
+  if ((o.png_width > 0 && o.png_width < 16) || (o.png_height > 0 && o.png_height < 16)) {
+    bad("--png-width/--png-height: at least 16 pixels");
+  }
+  if (o.png_width == 0) o.png_width = o.width;
+  if (o.png_height == 0) o.png_height = o.height;
 }
 
 bool split_host_port(const std::string& text, std::string& host, uint16_t& port) {

@@ -26,8 +26,11 @@ struct Options {
   double fps = 30;                 // headless frame rate and the video's rate
   double seconds = 0;              // run length; 0: headless 10 s, window until closed
   std::string png;                 // the last frame as PNG
-  std::string video;               // every frame as .mp4 (headless)
-  std::string save_snapshot;       // the last frame as a snapshot file
+  // Headless live runs: the last frame drawn again at this size for the PNG (0: the
+  // framebuffer's), so a small, cheap video can come with a large still.
+  int png_width = 0, png_height = 0;
+  std::string video;          // every frame as .mp4 (headless)
+  std::string save_snapshot;  // the last frame as a snapshot file
   bool trails = false;
   bool hud = true;
   bool follow = false;  // the camera follows the own leader (players) or a tracked leader

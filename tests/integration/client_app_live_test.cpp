@@ -1,5 +1,5 @@
 // throng-client --server against an in-process server on loopback (the yard, 200 agents),
-// headless for a few seconds: frames rendered (PNG at the asked size, a non-empty video), and
+// headless for a few seconds: frames rendered (PNG at its own size, a non-empty video), and
 // the saved snapshot is the server's world: the same agents by id, each within a tolerance of
 // the server's position at a snapshot tick near the file's.
 
@@ -23,17 +23,19 @@ TEST(ClientAppLive, RendersTheServersWorldAndSavesIt) {
   auto server = SimServer::start(so, error);
   ASSERT_TRUE(server) << error;
   ClientAppDir dir;
-  auto client = test::start_client({"--server",   "127.0.0.1:" + std::to_string(server->port()),
-                                    "--headless", "--seconds",
-                                    "3",          "--fps",
-                                    "15",         "--width",
-                                    "320",        "--height",
-                                    "180",        "--png",
-                                    "live.png",   "--video",
-                                    "live.mp4",   "--save-snapshot",
-                                    "live.json",  "--role",
-                                    "player",     "--trails"},
-                                   dir);
+  const std::vector<std::string> args{"--server",   "127.0.0.1:" + std::to_string(server->port()),
+                                      "--headless", "--seconds",
+                                      "3",          "--fps",
+                                      "15",         "--width",
+                                      "320",        "--height",
+                                      "180",        "--png",
+                                      "live.png",   "--png-width",
+                                      "400",        "--png-height",
+                                      "240",        "--video",
+                                      "live.mp4",   "--save-snapshot",
+                                      "live.json",  "--role",
+                                      "player",     "--trails"};
+  auto client = test::start_client(args, dir);
   const auto r = client->wait(60s);
   ASSERT_TRUE(r.exited) << r.output;
   ASSERT_EQ(r.exit_code, 0) << r.output;
@@ -41,8 +43,8 @@ TEST(ClientAppLive, RendersTheServersWorldAndSavesIt) {
 
   const auto img = test::read_png(dir.file("live.png"));
   ASSERT_FALSE(img.empty()) << r.output;
-  EXPECT_EQ(img.cols, 320);
-  EXPECT_EQ(img.rows, 180);
+  EXPECT_EQ(img.cols, 400);  // drawn again at --png-width x --png-height
+  EXPECT_EQ(img.rows, 240);
   ASSERT_TRUE(std::filesystem::exists(dir.file("live.mp4"))) << r.output;
   EXPECT_GT(std::filesystem::file_size(dir.file("live.mp4")), 1000u);
   // 3 s at 15 fps: 45 frames in the video, however many the machine rendered.

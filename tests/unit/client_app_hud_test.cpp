@@ -73,12 +73,15 @@ TEST(ClientAppHud, ModeScoresAndLinesFromEvents) {
   render::Hud hud;
   c.fill(hud);
   EXPECT_EQ(hud.mode, "herding");
-  ASSERT_EQ(hud.scores.size(), 3u);
-  EXPECT_EQ(hud.scores[0].name, "red");
-  EXPECT_EQ(hud.scores[0].score, 0);
-  EXPECT_EQ(hud.scores[1].score, 4);
-  EXPECT_EQ(hud.scores[2].id, 5);
-  EXPECT_EQ(hud.scores[2].name, "team 5");
+  // Only teams that scored (red never did), named from the scene when the event has no name.
+  ASSERT_EQ(hud.scores.size(), 2u);
+  EXPECT_EQ(hud.scores[0].id, 2);
+  EXPECT_EQ(hud.scores[0].name, "blue");
+  EXPECT_EQ(hud.scores[0].score, 4);
+  EXPECT_EQ(hud.scores[1].id, 5);
+  EXPECT_EQ(hud.scores[1].name, "team 5");
+  c.event(event(EventKind::Score, 2, 1, ""));
+  EXPECT_EQ(c.scores().back().name, "red");
   EXPECT_EQ(hud.lines, (std::vector<std::string>{"mode: herding", "round 2 started",
                                                  "round ended: blue wins"}));
   for (int i = 0; i < 10; ++i) {

@@ -55,6 +55,12 @@ TEST(ClientAppOptions, TheRecordingFormParses) {
   EXPECT_EQ(o.width, 1280);
   EXPECT_EQ(o.height, 720);
   EXPECT_FALSE(o.from_snapshot());
+  EXPECT_EQ(o.png_width, 1280);  // the PNG at the framebuffer's size unless asked
+  EXPECT_EQ(o.png_height, 720);
+  const auto big = parse({"--headless", "--width", "640", "--height", "360", "--png-width", "1920",
+                          "--png-height", "1080"});
+  EXPECT_EQ(big.png_width, 1920);
+  EXPECT_EQ(big.png_height, 1080);
 }
 
 TEST(ClientAppOptions, TheSnapshotFormParses) {
@@ -92,6 +98,7 @@ TEST(ClientAppOptions, ImpossibleCombinationsAreBadOptions) {
   EXPECT_EQ(code_of({"--headless", "--server", "nohost"}), ExitCode::BadOptions);
   EXPECT_EQ(code_of({"--headless", "--fps", "0"}), ExitCode::BadOptions);
   EXPECT_EQ(code_of({"--headless", "--width", "10"}), ExitCode::BadOptions);
+  EXPECT_EQ(code_of({"--headless", "--png-width", "8"}), ExitCode::BadOptions);
   EXPECT_EQ(code_of({"--headless", "--role", "operator"}), ExitCode::BadOptions);
   EXPECT_EQ(code_of({"--headless", "--frobnicate"}), ExitCode::BadOptions);
   EXPECT_EQ(code_of({"--headless", "--seconds", "3"}), ExitCode::Ok);
