@@ -8,7 +8,14 @@ throng_test(throng_tuio_loopback_tests LABEL integration
   LIBS throng::tuio PkgConfig::LIBLO)
 throng_test(throng_tuio_server_tests LABEL integration
   SOURCES integration/tuio_server_cli_test.cpp
-  LIBS PkgConfig::LIBLO)
+  LIBS PkgConfig::LIBLO nlohmann_json::nlohmann_json)
 target_compile_definitions(throng_tuio_server_tests PRIVATE
   THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>")
 add_dependencies(throng_tuio_server_tests throng-server)
+# throng-server's own TUIO part (server/app/tuio_runtime.cpp, compiled in): the scene's "tuio"
+# section and the director's events as show control.
+throng_test(throng_tuio_app_tests LABEL unit
+  SOURCES unit/tuio_runtime_test.cpp ${PROJECT_SOURCE_DIR}/server/app/tuio_runtime.cpp
+  LIBS throng::tuio throng::director throng::scene throng::net spdlog::spdlog CLI11::CLI11
+       nlohmann_json::nlohmann_json PkgConfig::LIBLO)
+target_include_directories(throng_tuio_app_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/app)

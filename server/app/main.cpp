@@ -657,7 +657,12 @@ int run(const Options& options) {
                  options.net.vision_secret.empty() ? "" : ", remote vision admitted");
   }
 
-  auto tuio = throng::app::TuioLink::start(scene->desc, options.tuio);
+  throng::app::TuioOptions tuio_options = options.tuio;
+  if (auto st = throng::app::read_tuio_section(scene->text, tuio_options); !st.ok()) {
+    spdlog::error("cannot load scene: {}", st.message);
+    return kExitSceneError;
+  }
+  auto tuio = throng::app::TuioLink::start(scene->desc, tuio_options);
   if (!tuio) {
     spdlog::error("cannot start tuio: {}", tuio.error().message);
     return kExitNetError;

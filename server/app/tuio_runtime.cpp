@@ -5,10 +5,175 @@
 #include <utility>
 
 #include <spdlog/spdlog.h>
+#include <nlohmann/json.hpp>
 
 #include "throng/net/world_bridge.hpp"
 
 namespace throng::app {
+
+namespace {
+
+using nlohmann::json;
+
+// One JSON object of the "tuio" section: every key must be known; values range-checked. The
+// first error wins (later reads are skipped), and names the key's path.
+class Section {
+public:
+  Section(const json& j, std::string path, std::initializer_list<const char*> keys, sim::Status& st)
+      : j_(j), path_(std::move(path)), st_(st) {
+    if (!j.is_object()) {
+      fail("", "expected an object");
+      return;
+    }
+    for (const auto& [key, value] : j.items()) {
+      bool known = false;
+      for (const char* k : keys) known = known || key == k;
+      if (!known) fail(key, "unknown key");
+    }
+  }
+  [[nodiscard]] const json* find(const char* key) const {
+    if (!st_.ok()) return nullptr;
+    const auto it = j_.find(key);
+    return it == j_.end() ? nullptr : &*it;
+  }
+  [[nodiscard]] std::string path(const char* key) const { return path_ + "/" + key; }
+  void number(const char* key, double lo, double hi, double& out) {
+    if (const json* v = find(key)) {
+      if (!v->is_number() || !(v->get<double>() >= lo && v->get<double>() <= hi)) {
+        fail(key, "expected a number in " + fmt::format("[{}, {}]", lo, hi));
+      } else {
+        out = v->get<double>();
+      }
+    }
+  }
+  void number(const char* key, double lo, double hi, float& out) {
+    double d = out;
+    number(key, lo, hi, d);
+    out = static_cast<float>(d);
+  }
+  void integer(const char* key, uint64_t lo, uint64_t hi, size_t& out) {
+    if (const json* v = find(key)) {
+      if (!v->is_number_unsigned() || v->get<uint64_t>() < lo || v->get<uint64_t>() > hi) {
+        fail(key, fmt::format("expected an integer in [{}, {}]", lo, hi));
+      } else {
+        out = static_cast<size_t>(v->get<uint64_t>());
+      }
+    }
+  }
+  void boolean(const char* key, bool& out) {
+    if (const json* v = find(key)) {
+      if (!v->is_boolean()) {
+        fail(key, "expected true or false");
+      } else {
+        out = v->get<bool>();
+      }
+    }
+  }
+  // [a, b]: two finite numbers.
+  void pair(const char* key, float& a, float& b) {
+    if (const json* v = find(key)) {
+      if (!v->is_array() || v->size() != 2 || !(*v)[0].is_number() || !(*v)[1].is_number()) {
+        fail(key, "expected [x, y]");
+      } else {
+        a = (*v)[0].get<float>();
+        b = (*v)[1].get<float>();
+      }
+    }
+  }
+  void fail(const std::string& key, const std::string& why) {
+    if (!st_.ok()) return;
+    st_ = sim::Status::error(sim::ErrorCode::InvalidScene,
+                             (key.empty() ? path_ : path_ + "/" + key) + ": " + why);
+  }
+
+private:
+  const json& j_;
+  std::string path_;
+  sim::Status& st_;
+};
+
+}  // namespace
+
+sim::Status read_tuio_section(const std::string& scene_text, TuioOptions& options) {
+  const json doc = json::parse(scene_text, nullptr, /*allow_exceptions=*/false);
+  if (doc.is_discarded() || !doc.is_object()) return sim::Status::success();  // the loader said
+  const auto it = doc.find("tuio");
+  if (it == doc.end()) return sim::Status::success();
+  sim::Status st;
+  tuio::SenderConfig& sc = options.sender;
+  tuio::EncoderConfig& ec = sc.encoder;
+  Section root(*it, "tuio",
+               {"frame_rate", "alive_interval", "max_datagram_bytes", "source_prefix", "mapping",
+                "objects", "pacing"},
+               st);
+  root.number("frame_rate", 1.0, 1000.0, options.frame_rate_hz);
+  root.number("alive_interval", 0.05, 60.0, ec.alive_interval_s);
+  root.integer("max_datagram_bytes", 0, 65507, options.max_datagram_bytes);
+  if (options.max_datagram_bytes != 0 && options.max_datagram_bytes < tuio::kMinDatagramBytes) {
+    root.fail("max_datagram_bytes", "expected 0 (by destination) or 512 … 65507");
+  }
+  if (const json* v = root.find("source_prefix")) {
+    const bool ok = v->is_string() && !v->get<std::string>().empty() &&
+                    v->get<std::string>().size() <= 100 &&
+                    v->get<std::string>().find_first_not_of(
+                        "abcdefghijklmnopqrstuvwxyzABCDEFGHIJKLMNOPQRSTUVWXYZ0123456789-_.") ==
+                        std::string::npos;
+    if (ok) {
+      ec.source_prefix = v->get<std::string>();
+    } else {
+      root.fail("source_prefix", "expected 1 … 100 of A-Z a-z 0-9 - _ .");
+    }
+  }
+  if (const json* v = root.find("mapping")) {
+    Section m(*v, root.path("mapping"), {"flip_y", "offset", "scale", "clamp"}, st);
+    m.boolean("flip_y", ec.mapping.flip_y);
+    m.boolean("clamp", ec.mapping.clamp);
+    m.pair("offset", ec.mapping.offset_x, ec.mapping.offset_y);
+    m.pair("scale", ec.mapping.scale_x, ec.mapping.scale_y);
+    if (st.ok() && (ec.mapping.scale_x == 0.0f || ec.mapping.scale_y == 0.0f ||
+                    !std::isfinite(ec.mapping.scale_x) || !std::isfinite(ec.mapping.scale_y))) {
+      m.fail("scale", "expected two finite, non-zero numbers");
+    }
+  }
+  if (const json* v = root.find("objects")) {
+    Section o(*v, root.path("objects"), {"followers", "leaders", "teams", "region"}, st);
+    o.boolean("followers", ec.objects.followers);
+    o.boolean("leaders", ec.objects.leaders);
+    if (const json* t = o.find("teams")) {
+      ec.objects.teams.clear();
+      if (!t->is_array()) o.fail("teams", "expected a list of team ids 0 … 255");
+      for (const json& team : t->is_array() ? *t : json::array()) {
+        if (!team.is_number_unsigned() || team.get<uint64_t>() > 255) {
+          o.fail("teams", "expected a list of team ids 0 … 255");
+          break;
+        }
+        ec.objects.teams.push_back(static_cast<uint8_t>(team.get<uint64_t>()));
+      }
+    }
+    if (const json* r = o.find("region")) {
+      const bool ok =
+          r->is_array() && r->size() == 4 &&
+          std::all_of(r->begin(), r->end(), [](const json& x) { return x.is_number(); });
+      tuio::Region region;
+      if (ok) {
+        region = {(*r)[0].get<float>(), (*r)[1].get<float>(), (*r)[2].get<float>(),
+                  (*r)[3].get<float>()};
+      }
+      if (!ok || !(region.min_x < region.max_x && region.min_y < region.max_y)) {
+        o.fail("region", "expected [min_x, min_y, max_x, max_y] in metres, min < max");
+      } else {
+        ec.objects.region = region;
+      }
+    }
+  }
+  if (const json* v = root.find("pacing")) {
+    Section p(*v, root.path("pacing"), {"window", "burst_bytes"}, st);
+    p.number("window", 0.0, 1.0, sc.pacing.window_s);
+    p.integer("burst_bytes", 1500, 16u << 20, sc.pacing.burst_bytes);
+  }
+  if (!st.ok()) st.message = "scene: " + st.message;
+  return st;
+}
 
 void add_tuio_options(CLI::App& app, TuioOptions& options) {
   app.add_option("--tuio", options.destinations,
@@ -25,7 +190,7 @@ sim::Result<std::unique_ptr<TuioLink>> TuioLink::start(const sim::SceneDesc& sce
   if (!options.enabled()) return std::unique_ptr<TuioLink>();
   auto endpoints = tuio::parse_endpoints(options.destinations);
   if (!endpoints) return endpoints.error();
-  auto destinations = tuio::open_destinations(*endpoints);
+  auto destinations = tuio::open_destinations(*endpoints, options.max_datagram_bytes);
   if (!destinations) return destinations.error();
   std::vector<std::string> described;
   for (const tuio::Destination& d : *destinations) {

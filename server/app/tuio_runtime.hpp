@@ -36,14 +36,19 @@ namespace throng::app {
 struct TuioOptions {
   std::string destinations;  // --tuio HOST:PORT[,HOST:PORT…]; empty: no TUIO
   size_t agents = 0;         // --tuio-agents N: virtual agents as 2Dobj (0: people only)
-  // Policy without flags (docs/tuio.md): frames per second (at most one a tick), the mapping
-  // and the object filter's defaults, the pacing.
-  double frame_rate_hz = 30.0;
-  tuio::SenderConfig sender;
+  // Policy without flags, from the scene's optional "tuio" section (read_tuio_section):
+  double frame_rate_hz = 30.0;    // frames per second (at most one a tick)
+  size_t max_datagram_bytes = 0;  // 0: by destination (4,000 loopback, 1,400 otherwise)
+  tuio::SenderConfig sender;      // mapping, object filter (its cap is --tuio-agents), pacing
   [[nodiscard]] bool enabled() const { return !destinations.empty(); }
 };
 
 void add_tuio_options(CLI::App& app, TuioOptions& options);
+
+// The scene file's optional "tuio" section (docs/tuio.md), into `options`; an unknown key or a
+// value out of range is an error naming its JSON path ("tuio/mapping/scale: ..."). The scene
+// loader lets the section through unread: it is the server's output policy, not the scene's.
+sim::Status read_tuio_section(const std::string& scene_text, TuioOptions& options);
 
 class TuioLink {
 public:

@@ -528,6 +528,24 @@ TEST(TuioEncoder, LeaversDropOutOfAliveAndSourcesStay) {
   EXPECT_EQ(b.fseq, 3);
 }
 
+TEST(TuioEncoder, APersonWhoBecomesAVirtualAgentMovesFromCursorToObject) {
+  tuio::Encoder enc(scene_q(), config(10));
+  std::vector<std::vector<uint8_t>> out;
+  enc.encode(make_view({{5, 1, 1, 0, 0, WireKind::Tracked}, {6, 2, 2}}), 0.0, out);
+  out.clear();
+  enc.encode(make_view({{5, 1, 1}, {6, 2, 2}}), 0.1, out);  // 5 handed to the simulation
+  std::map<std::string, Bundle> by_profile;
+  for (const auto& d : decode_all(out)) {
+    const Bundle b = parse_bundle(d);
+    by_profile[b.profile] = b;
+  }
+  ASSERT_EQ(by_profile.size(), 2u);
+  EXPECT_TRUE(by_profile["/tuio/2Dcur"].alive.empty());
+  EXPECT_EQ(by_profile["/tuio/2Dobj"].alive, (std::vector<int32_t>{6, 5}));
+  ASSERT_EQ(by_profile["/tuio/2Dobj"].sets.size(), 1u);
+  EXPECT_EQ(by_profile["/tuio/2Dobj"].sets[0].i(1), 5);
+}
+
 TEST(TuioEncoder, RejectsBadConfigs) {
   tuio::EncoderConfig c = config();
   EXPECT_TRUE(tuio::validate(c).ok());

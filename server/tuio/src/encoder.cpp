@@ -160,7 +160,10 @@ void Encoder::place(const protocol::AgentState& a, Profile profile, int32_t cls,
   Track& t = it->second;
   if (!inserted && t.profile != profile) {  // a person became a virtual agent, or back
     Source& old = sources_[t.source];
-    old.alive.erase(std::find(old.alive.begin(), old.alive.end(), sid));
+    if (const auto pos = std::find(old.alive.begin(), old.alive.end(), sid);
+        pos != old.alive.end()) {
+      old.alive.erase(pos);
+    }
     old.dirty = true;
     t = Track{};
     inserted = true;

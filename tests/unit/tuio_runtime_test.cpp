@@ -1,0 +1,138 @@
+// throng-server's TUIO link (server/app/tuio_runtime.hpp): the scene's "tuio" section (every
+// key, unknown keys and bad values with their JSON path), and the director's events as show
+// control OSC on a TUIO frame, received by liblo on loopback.
+
+#include <chrono>
+#include <set>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "support/osc_receiver.hpp"
+#include "throng/game/director.hpp"
+#include "throng/scene/scene_loader.hpp"
+#include "tuio_runtime.hpp"
+
+namespace {
+
+using namespace std::chrono_literals;
+using throng::app::read_tuio_section;
+using throng::app::TuioOptions;
+
+TEST(TuioSection, EveryKeyIsRead) {
+  TuioOptions o;
+  const auto st = read_tuio_section(R"({"name": "x", "tuio": {
+      "frame_rate": 20, "alive_interval": 0.5, "max_datagram_bytes": 1200,
+      "source_prefix": "venue_A",
+      "mapping": {"flip_y": false, "offset": [0.1, 0.2], "scale": [0.5, 2], "clamp": false},
+      "objects": {"followers": false, "leaders": true, "teams": [0, 3], "region": [1, 2, 3, 4]},
+      "pacing": {"window": 0.02, "burst_bytes": 9000}}})",
+                                    o);
+  ASSERT_TRUE(st.ok()) << st.message;
+  const auto& e = o.sender.encoder;
+  EXPECT_EQ(o.frame_rate_hz, 20.0);
+  EXPECT_EQ(e.alive_interval_s, 0.5);
+  EXPECT_EQ(o.max_datagram_bytes, 1200u);
+  EXPECT_EQ(e.source_prefix, "venue_A");
+  EXPECT_FALSE(e.mapping.flip_y);
+  EXPECT_FALSE(e.mapping.clamp);
+  EXPECT_FLOAT_EQ(e.mapping.offset_x, 0.1f);
+  EXPECT_FLOAT_EQ(e.mapping.offset_y, 0.2f);
+  EXPECT_FLOAT_EQ(e.mapping.scale_x, 0.5f);
+  EXPECT_FLOAT_EQ(e.mapping.scale_y, 2.0f);
+  EXPECT_FALSE(e.objects.followers);
+  EXPECT_TRUE(e.objects.leaders);
+  EXPECT_EQ(e.objects.teams, (std::vector<uint8_t>{0, 3}));
+  ASSERT_TRUE(e.objects.region.has_value());
+  EXPECT_FLOAT_EQ(e.objects.region->max_y, 4.0f);
+  EXPECT_EQ(o.sender.pacing.window_s, 0.02);
+  EXPECT_EQ(o.sender.pacing.burst_bytes, 9000u);
+
+  TuioOptions none;
+  EXPECT_TRUE(read_tuio_section(R"({"name": "no section"})", none).ok());
+  EXPECT_EQ(none.frame_rate_hz, 30.0);
+}
+
+TEST(TuioSection, BadKeysAndValuesNameTheirPath) {
+  const std::pair<const char*, const char*> cases[] = {
+      {R"({"tuio": 3})", "tuio: expected an object"},
+      {R"({"tuio": {"rate": 30}})", "tuio/rate: unknown key"},
+      {R"({"tuio": {"frame_rate": 0}})", "tuio/frame_rate"},
+      {R"({"tuio": {"frame_rate": "30"}})", "tuio/frame_rate"},
+      {R"({"tuio": {"max_datagram_bytes": 100}})", "tuio/max_datagram_bytes"},
+      {R"({"tuio": {"max_datagram_bytes": -1}})", "tuio/max_datagram_bytes"},
+      {R"({"tuio": {"source_prefix": "a b"}})", "tuio/source_prefix"},
+      {R"({"tuio": {"mapping": {"scale": [0, 1]}}})", "tuio/mapping/scale"},
+      {R"({"tuio": {"mapping": {"offset": [1]}}})", "tuio/mapping/offset"},
+      {R"({"tuio": {"mapping": {"flip": true}}})", "tuio/mapping/flip: unknown key"},
+      {R"({"tuio": {"objects": {"teams": [256]}}})", "tuio/objects/teams"},
+      {R"({"tuio": {"objects": {"region": [5, 0, 1, 1]}}})", "tuio/objects/region"},
+      {R"({"tuio": {"pacing": {"burst_bytes": 10}}})", "tuio/pacing/burst_bytes"},
+  };
+  for (const auto& [text, expected] : cases) {
+    TuioOptions o;
+    const auto st = read_tuio_section(text, o);
+    ASSERT_FALSE(st.ok()) << text;
+    EXPECT_NE(st.message.find(expected), std::string::npos) << text << " → " << st.message;
+  }
+}
+
+TEST(TuioLink, DirectorEventsBecomeShowControlMessages) {
+  auto scene = throng::scene::load_scene_file(std::string(THRONG_SOURCE_DIR) +
+                                              "/content/scenes/corridor.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  auto director = throng::game::Director::create(*scene, {1});
+  ASSERT_TRUE(director.ok()) << director.error().message;
+  throng::test::OscReceiver rx;
+  TuioOptions o;
+  o.destinations = "127.0.0.1:" + std::to_string(rx.port());
+  o.agents = 10;
+  auto link = throng::app::TuioLink::start(*scene, o);
+  ASSERT_TRUE(link.ok()) << link.error().message;
+  ASSERT_NE(link->get(), nullptr);
+  // A frame tick (every second one at 60 Hz) with agents in the world.
+  for (int i = 0;
+       i < 600 && ((*director)->world().size() == 0 || (*director)->wire_tick() % 2 != 0); ++i) {
+    (*director)->tick({}, {});
+  }
+  ASSERT_GT((*director)->world().size(), 0u);
+  std::vector<throng::protocol::Event> events(5);
+  events[0].kind = throng::protocol::EventKind::Score;
+  events[0].agent_id = 2;
+  events[0].value = 5;
+  events[1].kind = throng::protocol::EventKind::ModeChange;
+  events[1].text = "herding";
+  events[2].kind = throng::protocol::EventKind::TrackLost;
+  events[2].agent_id = 77;
+  events[3].kind = throng::protocol::EventKind::TrackAppeared;  // no such person: not sent
+  events[3].agent_id = 78;
+  events[4].kind = throng::protocol::EventKind::Notice;  // not show control
+  events[4].text = "hello";
+  (*link)->after_tick(**director, events, nullptr);
+  (*link)->flush();
+  std::set<std::string> paths;
+  size_t bundles = 0;
+  for (const auto& d : rx.drain(200ms)) {
+    ASSERT_TRUE(d.decoded);
+    if (d.bundle) {
+      ++bundles;
+      continue;
+    }
+    const auto& m = d.messages.at(0);
+    paths.insert(m.path);
+    if (m.path == "/throng/score") {
+      EXPECT_EQ(m.i(0), 2);
+      EXPECT_EQ(m.i(1), 5);
+    } else if (m.path == "/throng/mode") {
+      EXPECT_EQ(m.s(0), "herding");
+    } else if (m.path == "/throng/track/leave") {
+      EXPECT_EQ(m.i(0), 77);
+    }
+  }
+  EXPECT_EQ(paths, (std::set<std::string>{"/throng/score", "/throng/mode", "/throng/track/leave"}));
+  EXPECT_GE(bundles, 2u) << "a frame: the people's source and the objects'";
+  EXPECT_EQ((*link)->counters().events, 3u);
+  EXPECT_NE((*link)->summary().find("frames 1"), std::string::npos) << (*link)->summary();
+}
+
+}  // namespace
