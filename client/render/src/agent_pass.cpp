@@ -41,22 +41,22 @@ uniform vec2 u_viewport;  // pixels the clip volume spans (the framebuffer + a m
 uniform float u_radius;
 uniform float u_min_radius;
 uniform sampler2D u_teams;
-flat out float v_extent;
 #ifndef POINTS
 out vec2 v_local;
 #endif
-flat out vec4 v_geom;   // r, R1, O0, O1
-flat out vec4 v_mode;   // body alpha, ghost rim (0/1), outer band dashed (0/1), stroke width
+// Few varyings: llvmpipe sets each up per point, a cost as large as the shading's.
+flat out vec4 v_geom;  // r, R1, O0, O1
+flat out vec4 v_mode;  // body alpha, ghost rim (0/1), outer band: 0 solid white, 1 dashed
+                       // white, 2 solid yellow; extent
 flat out vec2 v_dir;
 flat out vec3 v_body;
 flat out vec3 v_team;
-flat out vec3 v_outer;
 void main() {
   uint kind = a_attr.x, team = a_attr.y, flags = a_attr.z, mark = a_attr.w;
   float r = max(u_radius * u_scale, u_min_radius);
   if ((flags & 1u) != 0u) r *= 1.15;  // leaders a little larger
   float ring_outer = team != 0u ? r + max(2.0, 0.35 * r) : r;
-  vec4 mode = vec4(1.0, 0.0, 0.0, max(0.75, 0.14 * r));
+  vec4 mode = vec4(1.0, 0.0, 0.0, 0.0);
   vec3 body = VIRTUAL;
   if (kind == 1u) {
     body = TRACKED;
@@ -65,10 +65,9 @@ void main() {
   bool remote = kind == 2u || (flags & 2u) != 0u;
   if (remote) body = REMOTE;
   vec2 band = vec2(-10.0);
-  vec3 outer = MARKER;
   if ((mark & 1u) != 0u) {
     band = vec2(ring_outer + 1.5, ring_outer + 5.0);
-    outer = OWN;
+    mode.z = 2.0;
   } else if ((mark & 2u) != 0u) {
     band = vec2(ring_outer + 2.5, ring_outer + 4.5);
   } else if (remote) {
@@ -76,14 +75,13 @@ void main() {
     mode.z = 1.0;
   }
   float extent = max(ring_outer, band.y) + 1.0;
+  mode.w = extent;
   v_geom = vec4(r, team != 0u ? ring_outer : -10.0, band);
   v_mode = mode;
   v_dir = vec2(cos(a_heading), sin(a_heading));
   v_body = body;
   v_team = texelFetch(u_teams, ivec2(int(team), 0), 0).rgb;
-  v_outer = outer;
   vec2 p = (a_pos - u_center) * u_scale;
-  v_extent = extent;
 #ifdef POINTS
   gl_PointSize = 2.0 * extent;
 #else
@@ -95,7 +93,6 @@ void main() {
 )";
 
 constexpr const char* kFragment = R"(
-flat in float v_extent;
 #ifndef POINTS
 in vec2 v_local;
 #endif
@@ -104,17 +101,16 @@ flat in vec4 v_mode;
 flat in vec2 v_dir;
 flat in vec3 v_body;
 flat in vec3 v_team;
-flat in vec3 v_outer;
 out vec4 o_color;
 void main() {
 #ifdef POINTS
-  vec2 q = (gl_PointCoord * 2.0 - 1.0) * vec2(v_extent, -v_extent);  // y up
+  vec2 q = (gl_PointCoord * 2.0 - 1.0) * vec2(v_mode.w, -v_mode.w);  // y up
 #else
   vec2 q = v_local;
 #endif
   float d = length(q);
   // Outside every layer: llvmpipe skips the rest for a block of pixels all discarded here.
-  if (d > v_extent - 0.5) discard;
+  if (d > v_mode.w - 0.5) discard;
   float r = v_geom.x;
   // Eight dashes round the disc: alternate octants (signs and |x| > |y|).
   float dash = float((q.x > 0.0) != (q.y > 0.0) != (abs(q.x) > abs(q.y)));
@@ -122,15 +118,16 @@ void main() {
   float body = clamp(r - d + 0.5, 0.0, 1.0);
   float ring = clamp(v_geom.y - d + 0.5, 0.0, 1.0);
   float band = clamp(v_geom.w - d + 0.5, 0.0, 1.0) * clamp(d - v_geom.z + 0.5, 0.0, 1.0) *
-               mix(1.0, dash, v_mode.z);
+               (v_mode.z == 1.0 ? dash : 1.0);
   float along = dot(q, v_dir);
   float across = abs(dot(q, vec2(-v_dir.y, v_dir.x)));
-  float stroke = clamp(v_mode.w - across + 0.5, 0.0, 1.0) * clamp(along - 0.2 * r + 0.5, 0.0, 1.0);
+  float stroke = clamp(max(0.75, 0.14 * r) - across + 0.5, 0.0, 1.0) *
+                 clamp(along - 0.2 * r + 0.5, 0.0, 1.0);
   float rim = v_mode.y * dash * clamp(d - r + max(1.5, 0.22 * r) + 0.5, 0.0, 1.0);
   float body_alpha = max(v_mode.x, max(rim, stroke));
   vec3 body_rgb = v_body * (1.0 - 0.65 * stroke);
   // Premultiplied, inner layers over outer ones.
-  vec4 c = vec4(v_outer, 1.0) * band;
+  vec4 c = vec4(v_mode.z == 2.0 ? OWN : MARKER, 1.0) * band;
   c = mix(c, vec4(v_team, 1.0), ring);
   c = mix(c, vec4(body_rgb, 1.0) * body_alpha, body);
   o_color = c;

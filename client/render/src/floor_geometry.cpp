@@ -51,6 +51,7 @@ void build_floor(const FloorPlan& plan, const View2D& view, ShapeMesh& mesh) {
   const bool has_bounds = plan.max_x > plan.min_x && plan.max_y > plan.min_y;
   if (has_bounds) {
     mesh.rect(plan.min_x, plan.min_y, plan.max_x, plan.max_y, rgba_of(palette::kFloor));
+    mesh.end_opaque();  // the mesh starts empty (build_floor's contract): only the floor
     // Grid lines only where the bounds and the view overlap: their count stays near the
     // framebuffer's size / 24 px whatever the zoom.
     const WorldRect seen = visible_rect(view);

@@ -13,6 +13,7 @@ enum class ZoneKind { Capture, Exit, Goal };
 ZoneKind zone_kind(const std::string& name);
 uint32_t zone_colour(ZoneKind kind);  // 0xRRGGBB
 
+// Into an empty mesh (the floor rectangle is its opaque part, ShapeMesh::end_opaque).
 void build_floor(const FloorPlan& plan, const View2D& view, ShapeMesh& mesh);
 
 }  // namespace throng::render

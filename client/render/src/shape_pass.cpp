@@ -110,10 +110,15 @@ void ShapePass::draw(const ShapeMesh& mesh, const View2D& view) {
   glUniform2f(u_center_, view.center_x, view.center_y);
   glUniform1f(u_scale_, view.px_per_m);
   glUniform2f(u_viewport_, static_cast<float>(view.width), static_cast<float>(view.height));
+  glBindVertexArray(vao_);
+  const auto opaque = static_cast<GLsizei>(mesh.opaque());
+  if (opaque > 0) {
+    glDisable(GL_BLEND);
+    glDrawArrays(GL_TRIANGLES, 0, opaque);
+  }
   glEnable(GL_BLEND);
   glBlendFunc(GL_SRC_ALPHA, GL_ONE_MINUS_SRC_ALPHA);
-  glBindVertexArray(vao_);
-  glDrawArrays(GL_TRIANGLES, 0, static_cast<GLsizei>(v.size()));
+  glDrawArrays(GL_TRIANGLES, opaque, static_cast<GLsizei>(v.size()) - opaque);
   glBindVertexArray(0);
 }
 

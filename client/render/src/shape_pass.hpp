@@ -20,7 +20,14 @@ static_assert(sizeof(ShapeVertex) == 12);
 // Triangles, three vertices each.
 class ShapeMesh {
 public:
-  void clear() { vertices_.clear(); }
+  void clear() {
+    vertices_.clear();
+    opaque_ = 0;
+  }
+  // The vertices so far are opaque: drawn without blending (llvmpipe's cheaper path for the
+  // floor, which covers most of the framebuffer).
+  void end_opaque() { opaque_ = vertices_.size(); }
+  [[nodiscard]] std::size_t opaque() const { return opaque_; }
   // An axis-aligned rectangle.
   void rect(float x0, float y0, float x1, float y1, uint32_t rgba);
   // A segment a-b, `width` m wide, extended by half the width at both ends when `caps`.
@@ -31,6 +38,7 @@ public:
 
 private:
   std::vector<ShapeVertex> vertices_;
+  std::size_t opaque_ = 0;
 };
 
 // 0xRRGGBB + alpha 0..1 -> ShapeVertex::rgba.

@@ -142,7 +142,9 @@ Window::Window(const WindowOptions& options) : impl_(std::make_unique<Impl>()) {
   if (options.fullscreen) set_fullscreen(true);
 }
 
-Window::~Window() { glfwDestroyWindow(impl_->window); }
+Window::~Window() {
+  glfwDestroyWindow(impl_->window);
+}
 
 WindowInput Window::poll() {
   glfwPollEvents();
