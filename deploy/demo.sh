@@ -4,57 +4,124 @@
 # overhead camera with 12 people walking, the lights switched off at 9 s and on at 12 s) in
 # real time, headless, printing a status line every second. The vision stage runs on its own
 # thread; the people it tracks enter the crowd as leaders with virtual teammates, and become
-# ghosts the simulation carries on while the camera loses them. A few load-test bots connect
-# as spectators and players (the render client replaces them in the next step), and the run
-# ends with a summary of the server and of the clients. No real camera or display needed.
+# ghosts the simulation carries on while the camera loses them. Two load-test bots play
+# (steering their own leaders), and the render client (throng-client) watches headless and
+# records the run: out/demo.mp4 and, from its last frame, out/demo.png. With --window it
+# opens a real window instead (a display is needed). The run ends with where the files are
+# and a summary of the server, the render client and the bots. No camera or display needed.
 #
 # THRONG_DEMO_SECONDS (default 20) sets the length; THRONG_DEMO_SECONDS=0 runs the server
-# until Ctrl-C, without bots. Extra arguments go to throng-server.
+# until Ctrl-C (with --window, until the window is closed). --window is the script's own;
+# every other argument goes to throng-server.
+#
+# The client's size and rate (THRONG_DEMO_SIZE, default 960x540; THRONG_DEMO_FPS, default 20)
+# are what the 2-core machine this was written on renders and encodes (H.264) beside the
+# server and the bots without making the server's ticks late (docs/client.md has the
+# figures); the client also runs at a lower CPU priority (nice 10), so when the machine is
+# short of time the video repeats frames rather than the server falling behind.
 set -euo pipefail
 cd "$(dirname "$0")/.."
+
+window=0
+server_args=()
+for arg in "$@"; do
+  if [[ "${arg}" == "--window" ]]; then window=1; else server_args+=("${arg}"); fi
+done
 
 # THRONG_BUILD_DIR: run an existing build tree instead (no build step), for development.
 if [[ -z "${THRONG_BUILD_DIR:-}" ]]; then
   cmake --preset release >/dev/null
-  cmake --build --preset release -j "$(nproc)" --target throng-server throng-bots
+  cmake --build --preset release -j "$(nproc)" --target throng-server throng-bots throng-client
 fi
+build="${THRONG_BUILD_DIR:-./build/release}"
+server="${build}/server/app/throng-server"
+bots="${build}/client/bots/throng-bots"
+client="${build}/client/app/throng-client"
 seconds="${THRONG_DEMO_SECONDS:-20}"
-server="${THRONG_BUILD_DIR:-./build/release}/server/app/throng-server"
-bots="${THRONG_BUILD_DIR:-./build/release}/client/bots/throng-bots"
-if [[ "${seconds}" == "0" ]]; then
-  exec "${server}" --scene content/scenes/plaza.json "$@"
+size="${THRONG_DEMO_SIZE:-640x360}"
+fps="${THRONG_DEMO_FPS:-20}"
+png_size="${THRONG_DEMO_PNG_SIZE:-1280x720}"
+width="${size%x*}"
+height="${size#*x}"
+
+if [[ "${seconds}" == "0" && "${window}" == "0" ]]; then
+  exec "${server}" --scene content/scenes/plaza.json "${server_args[@]}"
 fi
 
-out="$(mktemp -d)"
-trap 'kill "${server_pid}" 2>/dev/null || true; rm -rf "${out}"' EXIT
+tmp="$(mktemp -d)"
+server_pid=""
+cleanup() {
+  [[ -n "${server_pid}" ]] && kill "${server_pid}" 2>/dev/null || true
+  rm -rf "${tmp}"
+}
+trap cleanup EXIT
+server_seconds=()
+[[ "${seconds}" != "0" ]] && server_seconds=(--seconds "${seconds}")
 # Any free port (logged by the server), so that a server already on 7777 does not matter.
-"${server}" --scene content/scenes/plaza.json --seconds "${seconds}" --port 0 "$@" \
-  2> >(tee "${out}/server.log" >&2) &
+"${server}" --scene content/scenes/plaza.json "${server_seconds[@]}" --port 0 \
+  "${server_args[@]}" 2> >(tee "${tmp}/server.log" >&2) &
 server_pid=$!
 port=""
 for _ in $(seq 1 300); do
-  port="$(sed -n 's/.*listening on [0-9.]*:\([0-9]*\) (tcp+udp).*/\1/p' "${out}/server.log" | head -1)"
+  port="$(sed -n 's/.*listening on [0-9.]*:\([0-9]*\) (tcp+udp).*/\1/p' "${tmp}/server.log" | head -1)"
   [[ -n "${port}" ]] && break
   kill -0 "${server_pid}" 2>/dev/null || break
   sleep 0.1
 done
+
+mkdir -p out
+rm -f out/demo.mp4 out/demo.png
 bot_status=0
+client_status=0
 if [[ -n "${port}" ]]; then
-  bot_seconds=$(( seconds > 6 ? seconds - 4 : 2 ))
-  "${bots}" --server "127.0.0.1:${port}" --spectators 4 --players 2 --seconds "${bot_seconds}" \
-    --log-level warn > "${out}/bots.txt" || bot_status=$?
+  if [[ "${seconds}" == "0" ]]; then  # --window until it is closed, then the server stops
+    "${client}" --server "127.0.0.1:${port}" --window --width "${width}" --height "${height}" \
+      || client_status=$?
+    kill -INT "${server_pid}" 2>/dev/null || true
+  else
+    # The clients stop a little before the server, so the last frame still shows the world.
+    client_seconds=$(( seconds > 6 ? seconds - 3 : 3 ))
+    "${bots}" --server "127.0.0.1:${port}" --spectators 0 --players 2 \
+      --seconds "${client_seconds}" --log-level warn > "${tmp}/bots.txt" &
+    bots_pid=$!
+    if [[ "${window}" == "1" ]]; then
+      "${client}" --server "127.0.0.1:${port}" --window --seconds "${client_seconds}" \
+        --width "${width}" --height "${height}" 2> >(tee "${tmp}/client.log" >&2) \
+        || client_status=$?
+    else
+      nice -n 19 "${client}" --server "127.0.0.1:${port}" --headless \
+        --seconds "${client_seconds}" --width "${width}" --height "${height}" --fps "${fps}" \
+        --png out/demo.png --png-width "${png_size%x*}" --png-height "${png_size#*x}" \
+        --video out/demo.mp4 2> >(tee "${tmp}/client.log" >&2) \
+        || client_status=$?
+    fi
+    wait "${bots_pid}" || bot_status=$?
+  fi
 fi
 server_status=0
 wait "${server_pid}" || server_status=$?
+server_pid=""
 
 echo
-echo "==== Throng demo summary ===="
-grep -E '\] (summary|world|people|net):' "${out}/server.log" | sed 's/^.*\] \[info\] /server /' || true
-if [[ -s "${out}/bots.txt" ]]; then
-  echo "---- clients (throng-bots: 4 spectators, 2 players) ----"
-  cat "${out}/bots.txt"
+if [[ -s out/demo.mp4 || -s out/demo.png ]]; then
+  echo "==== Throng demo files ===="
+  for f in out/demo.mp4 out/demo.png; do
+    [[ -s "${f}" ]] && echo "$(realpath "${f}") ($(du -h "${f}" | cut -f1))"
+  done
 fi
-if [[ "${server_status}" -ne 0 || "${bot_status}" -ne 0 ]]; then
-  echo "demo failed: server exit ${server_status}, bots exit ${bot_status}" >&2
+echo
+echo "==== Throng demo summary ===="
+grep -E '\] (summary|world|people|net):' "${tmp}/server.log" | sed 's/^.*\] \[info\] /server /' || true
+if [[ -s "${tmp}/client.log" ]]; then
+  echo "---- render client (throng-client, ${size} at ${fps} fps) ----"
+  grep -E 'throng-client: ' "${tmp}/client.log" | sed 's/^.*\] throng-client: /client /' || true
+fi
+if [[ -s "${tmp}/bots.txt" ]]; then
+  echo "---- players (throng-bots: 2 players) ----"
+  cat "${tmp}/bots.txt"
+fi
+if [[ "${server_status}" -ne 0 || "${bot_status}" -ne 0 || "${client_status}" -ne 0 ]]; then
+  echo "demo failed: server exit ${server_status}, bots exit ${bot_status}," \
+    "client exit ${client_status}" >&2
   exit 1
 fi
