@@ -315,6 +315,10 @@ TEST(TuioLoopback, DatagramLimitsFollowTheDestination) {
   ASSERT_TRUE(forced.ok());
   EXPECT_EQ((*forced)[0].max_datagram_bytes, 1200u);
   EXPECT_FALSE(tuio::open_destinations({{"no-such-host.invalid", 3333}}).ok());
+  // A broadcast address is allowed (SO_BROADCAST) and is not loopback.
+  auto broadcast = tuio::open_destinations({{"255.255.255.255", 3333}});
+  ASSERT_TRUE(broadcast.ok()) << broadcast.error().message;
+  EXPECT_EQ((*broadcast)[0].max_datagram_bytes, tuio::kNetworkDatagramBytes);
 }
 
 }  // namespace

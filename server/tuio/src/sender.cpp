@@ -157,6 +157,9 @@ sim::Result<UdpDestination> open_udp(const Endpoint& endpoint) {
       why = std::strerror(errno);
       continue;
     }
+    // A show network may well be a broadcast address (10.0.0.255): allowed, before connect().
+    const int on = 1;
+    if (ai->ai_family == AF_INET) ::setsockopt(fd, SOL_SOCKET, SO_BROADCAST, &on, sizeof on);
     if (::connect(fd, ai->ai_addr, ai->ai_addrlen) != 0) {
       why = std::strerror(errno);
       ::close(fd);
