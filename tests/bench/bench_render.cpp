@@ -7,11 +7,17 @@
 //   BM_Readback  draw + the RGB readback (what a headless recording pays per frame)
 //
 // Arguments: agents, floor (0: plaza 40x30, 1: tiled 120x90), MSAA samples. Real time: the
-// work is on llvmpipe's threads, not this one. The fps counter is frames per wall second.
+// work is on llvmpipe's threads, not this one. Counters: fps (frames per wall second);
+// cpu_ms (the whole process's CPU time per frame, llvmpipe's threads included: what a frame
+// costs whatever else the machine runs; with both cores free the wall time is about half);
+// load (the 1-minute load average at the end: other work on the machine slows the wall time).
 
 #include <benchmark/benchmark.h>
 
+#include <time.h>
+
 #include <cmath>
+#include <cstdlib>
 #include <memory>
 #include <random>
 #include <vector>
@@ -101,11 +107,21 @@ struct Scene {
   Frame frame;
 };
 
+double process_cpu_s() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 void run(benchmark::State& state, bool readback) {
   Scene scene(static_cast<int>(state.range(0)), static_cast<int>(state.range(1)),
               static_cast<int>(state.range(2)));
   std::vector<uint8_t> rgb;
   double t = 0;
+  // One frame first: llvmpipe compiles the shaders' variants on their first use.
+  scene.renderer.draw(scene.frame);
+  glFinish();
+  const double cpu0 = process_cpu_s();
   for (auto _ : state) {
     // The crowd moves a little each frame (a fresh upload, as from the network).
     for (std::size_t i = 0; i < scene.agents.size(); i += 97) scene.agents[i].x += 0.01f;
@@ -116,8 +132,11 @@ void run(benchmark::State& state, bool readback) {
     else
       glFinish();
   }
-  state.counters["fps"] =
-      benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
+  const double frames = static_cast<double>(state.iterations());
+  state.counters["fps"] = benchmark::Counter(frames, benchmark::Counter::kIsRate);
+  state.counters["cpu_ms"] = 1e3 * (process_cpu_s() - cpu0) / std::max(frames, 1.0);
+  double load[1] = {0};
+  if (getloadavg(load, 1) == 1) state.counters["load"] = load[0];
   state.SetLabel(scene.ctx.gl_renderer());
 }
 

@@ -107,6 +107,14 @@ TEST_P(RenderPixels, OwnLeaderIsHighlighted) {
   }
 }
 
+TEST_P(RenderPixels, PeopleAreDrawnOverTheCrowd) {
+  // A tracked person listed first, a virtual agent on the same spot after it: the person
+  // still shows (the crowd is drawn first, whatever the order of the array).
+  const Image img = draw({agent(1, 20.5f, 12.5f, AgentKind::Tracked, 0, 0, 0, kNorth),
+                          agent(2, 20.5f, 12.5f, AgentKind::Virtual, 0, 0, 0, kNorth)});
+  EXPECT_COLOUR_NEAR(img.at(px(20.5f, 12.5f)), hex(palette::kTracked), 4);
+}
+
 TEST_P(RenderPixels, FloorPlanWallsAndZones) {
   const Image img = draw({});
   EXPECT_COLOUR_NEAR(img.at(px(10, 25)), hex(palette::kWall), 6);

@@ -76,6 +76,16 @@ void main() {
   }
   float extent = max(ring_outer, band.y) + 1.0;
   mode.w = extent;
+  // The PLAIN draw takes discs with nothing round them, the other the rest; each moves the
+  // other's agents out of the clip volume (a point there costs next to nothing). Plain is
+  // the crowd: virtual agents in no team, unmarked; people and players are drawn after it,
+  // on top.
+  bool plain = kind == 0u && !remote && team == 0u && band.x < 0.0;
+#ifdef PLAIN
+  bool skip = !plain;
+#else
+  bool skip = plain;
+#endif
   v_geom = vec4(r, team != 0u ? ring_outer : -10.0, band);
   v_mode = mode;
   v_dir = vec2(cos(a_heading), sin(a_heading));
@@ -88,7 +98,7 @@ void main() {
   v_local = a_corner * extent;
   p += v_local;
 #endif
-  gl_Position = vec4(p * 2.0 / u_viewport, 0.0, 1.0);
+  gl_Position = skip ? vec4(-2.0, -2.0, 0.0, 1.0) : vec4(p * 2.0 / u_viewport, 0.0, 1.0);
 }
 )";
 
@@ -112,17 +122,21 @@ void main() {
   // Outside every layer: llvmpipe skips the rest for a block of pixels all discarded here.
   if (d > v_mode.w - 0.5) discard;
   float r = v_geom.x;
-  // Eight dashes round the disc: alternate octants (signs and |x| > |y|).
-  float dash = float((q.x > 0.0) != (q.y > 0.0) != (abs(q.x) > abs(q.y)));
-  // Coverages, antialiased over one pixel.
   float body = clamp(r - d + 0.5, 0.0, 1.0);
-  float ring = clamp(v_geom.y - d + 0.5, 0.0, 1.0);
-  float band = clamp(v_geom.w - d + 0.5, 0.0, 1.0) * clamp(d - v_geom.z + 0.5, 0.0, 1.0) *
-               (v_mode.z == 1.0 ? dash : 1.0);
   float along = dot(q, v_dir);
   float across = abs(dot(q, vec2(-v_dir.y, v_dir.x)));
   float stroke = clamp(max(0.75, 0.14 * r) - across + 0.5, 0.0, 1.0) *
                  clamp(along - 0.2 * r + 0.5, 0.0, 1.0);
+#ifdef PLAIN
+  // Most of a crowd: body and heading mark only.
+  o_color = vec4(v_body * (1.0 - 0.65 * stroke), 1.0) * body;
+#else
+  // Eight dashes round the disc: alternate octants (signs and |x| > |y|).
+  float dash = float((q.x > 0.0) != (q.y > 0.0) != (abs(q.x) > abs(q.y)));
+  // Coverages, antialiased over one pixel.
+  float ring = clamp(v_geom.y - d + 0.5, 0.0, 1.0);
+  float band = clamp(v_geom.w - d + 0.5, 0.0, 1.0) * clamp(d - v_geom.z + 0.5, 0.0, 1.0) *
+               (v_mode.z == 1.0 ? dash : 1.0);
   float rim = v_mode.y * dash * clamp(d - r + max(1.5, 0.22 * r) + 0.5, 0.0, 1.0);
   float body_alpha = max(v_mode.x, max(rim, stroke));
   vec3 body_rgb = v_body * (1.0 - 0.65 * stroke);
@@ -131,6 +145,7 @@ void main() {
   c = mix(c, vec4(v_team, 1.0), ring);
   c = mix(c, vec4(body_rgb, 1.0) * body_alpha, body);
   o_color = c;
+#endif
 }
 )";
 
@@ -188,9 +203,10 @@ uint32_t fallback_team_colour(unsigned id) {
 
 }  // namespace
 
-AgentPass::Program AgentPass::make(bool points) {
-  const std::string head =
-      std::string("#version 330 core\n") + (points ? "#define POINTS 1\n" : "");
+AgentPass::Program AgentPass::make(bool points, bool plain) {
+  const std::string head = std::string("#version 330 core\n") +
+                           (points ? "#define POINTS 1\n" : "") +
+                           (plain ? "#define PLAIN 1\n" : "");
   Program p;
   p.id = gl::make_program(points ? "agents (points)" : "agents (quads)",
                           (head + with_colours(kVertex)).c_str(),
@@ -206,8 +222,10 @@ AgentPass::Program AgentPass::make(bool points) {
 }
 
 AgentPass::AgentPass() {
-  points_ = make(true);
-  quads_ = make(false);
+  for (const bool plain : {false, true}) {
+    points_[plain] = make(true, plain);
+    quads_[plain] = make(false, plain);
+  }
   GLfloat range[2] = {1, 1};
   glGetFloatv(GL_POINT_SIZE_RANGE, range);
   max_point_px_ = range[1];
@@ -262,8 +280,8 @@ AgentPass::~AgentPass() {
   glDeleteBuffers(1, &quad_vbo_);
   glDeleteVertexArrays(1, &points_vao_);
   glDeleteVertexArrays(1, &quads_vao_);
-  glDeleteProgram(points_.id);
-  glDeleteProgram(quads_.id);
+  for (const Program& p : points_) glDeleteProgram(p.id);
+  for (const Program& p : quads_) glDeleteProgram(p.id);
 }
 
 void AgentPass::set_teams(const std::vector<FloorPlan::Team>& teams) {
@@ -301,28 +319,30 @@ void AgentPass::draw(std::span<const AgentInstance> agents, const View2D& view) 
   // the framebuffer anyway).
   const bool points = 2 * extent <= std::min(max_point_px_, kMaxPointPx) &&
                       std::max(view.width, view.height) + 2 * margin <= max_viewport_;
-  const Program& p = points ? points_ : quads_;
   const int m = points ? margin : 0;
   glViewport(-m, -m, view.width + 2 * m, view.height + 2 * m);
-  glUseProgram(p.id);
-  glUniform2f(p.center, view.center_x, view.center_y);
-  glUniform1f(p.scale, view.px_per_m);
-  glUniform2f(p.viewport, static_cast<float>(view.width + 2 * m),
-              static_cast<float>(view.height + 2 * m));
-  glUniform1f(p.radius, palette::kRadiusM);
-  glUniform1f(p.min_radius, palette::kMinRadiusPx);
   glActiveTexture(GL_TEXTURE0);
   glBindTexture(GL_TEXTURE_2D, team_tex_);
   glEnable(GL_BLEND);
   glBlendFunc(GL_ONE, GL_ONE_MINUS_SRC_ALPHA);  // the fragment shader writes premultiplied
+  if (points) glEnable(GL_PROGRAM_POINT_SIZE);
+  glBindVertexArray(points ? points_vao_ : quads_vao_);
   const auto count = static_cast<GLsizei>(agents.size());
-  if (points) {
-    glEnable(GL_PROGRAM_POINT_SIZE);
-    glBindVertexArray(points_vao_);
-    glDrawArrays(GL_POINTS, 0, count);
-  } else {
-    glBindVertexArray(quads_vao_);
-    glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count);
+  // Two draws over the same buffer: plain discs (the bulk of a crowd) with the cheap shader,
+  // then the decorated ones (people, players, teams) with the full one, on top.
+  for (const bool plain : {true, false}) {
+    const Program& p = points ? points_[plain] : quads_[plain];
+    glUseProgram(p.id);
+    glUniform2f(p.center, view.center_x, view.center_y);
+    glUniform1f(p.scale, view.px_per_m);
+    glUniform2f(p.viewport, static_cast<float>(view.width + 2 * m),
+                static_cast<float>(view.height + 2 * m));
+    glUniform1f(p.radius, palette::kRadiusM);
+    glUniform1f(p.min_radius, palette::kMinRadiusPx);
+    if (points)
+      glDrawArrays(GL_POINTS, 0, count);
+    else
+      glDrawArraysInstanced(GL_TRIANGLE_STRIP, 0, 4, count);
   }
   glBindVertexArray(0);
   glViewport(0, 0, view.width, view.height);

@@ -29,8 +29,8 @@ private:
     GLuint id = 0;
     GLint center = -1, scale = -1, viewport = -1, radius = -1, min_radius = -1;
   };
-  static Program make(bool points);
-  Program points_, quads_;
+  static Program make(bool points, bool plain);
+  Program points_[2], quads_[2];  // [plain]
   GLuint points_vao_ = 0, quads_vao_ = 0, quad_vbo_ = 0, instance_vbo_ = 0, team_tex_ = 0;
   float max_point_px_ = 1;
   int max_viewport_ = 0;
