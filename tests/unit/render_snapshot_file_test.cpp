@@ -108,6 +108,21 @@ TEST_F(SnapshotFileTest, RoundTripIsExact) {
   EXPECT_TRUE(read_snapshot_file(p).agents.empty());
 }
 
+TEST_F(SnapshotFileTest, NamesThatAreNotUtf8AreWrittenReplaced) {
+  SnapshotFile s = sample(1);
+  s.plan.name = "bad \xFF name";
+  const std::string p = path("utf8.json");
+  write_snapshot_file(p, s);
+  EXPECT_EQ(read_snapshot_file(p).plan.name, "bad \xEF\xBF\xBD name");  // U+FFFD
+}
+
+TEST_F(SnapshotFileTest, HundredThousandAgentsStayAFewMegabytes) {
+  const std::string p = path("big.json");
+  write_snapshot_file(p, sample(100'000));
+  EXPECT_LT(fs::file_size(p), 6u << 20);  // floats in their shortest form
+  EXPECT_EQ(read_snapshot_file(p).agents.size(), 100'000u);
+}
+
 TEST_F(SnapshotFileTest, MissingFileNamesThePath) {
   const std::string p = path("nope.json");
   const std::string e = error_of(p);

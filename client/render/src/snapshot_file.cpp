@@ -16,8 +16,10 @@
 #include <nlohmann/json.hpp>
 
 #include <cerrno>
+#include <charconv>
 #include <cmath>
 #include <cstdio>
+#include <cstdlib>
 #include <cstring>
 #include <filesystem>
 #include <fstream>
@@ -191,6 +193,16 @@ SnapshotFile read_json(const json& doc) {
   return s;
 }
 
+// A float as the double nearest its shortest decimal form, so the file says 12.093304 and not
+// 12.093303680419922 (a double's digits): read back and narrowed, it is the same float.
+double short_of(float f) {
+  char buf[32];
+  const auto end = std::to_chars(buf, buf + sizeof buf, f).ptr;
+  double d = f;
+  std::from_chars(buf, end, d);  // both locale-free; on failure d stays the float's value
+  return d;
+}
+
 std::string hex_colour(uint32_t rgb) {
   char buf[8];
   std::snprintf(buf, sizeof buf, "#%06X", rgb & 0xFFFFFFu);
@@ -227,26 +239,32 @@ SnapshotFile read_snapshot_file(const std::string& path) {
 void write_snapshot_file(const std::string& path, const SnapshotFile& snapshot) {
   const FloorPlan& p = snapshot.plan;
   json plan = {{"name", p.name},
-               {"bounds", {{"min", {p.min_x, p.min_y}}, {"max", {p.max_x, p.max_y}}}},
+               {"bounds",
+                {{"min", {short_of(p.min_x), short_of(p.min_y)}},
+                 {"max", {short_of(p.max_x), short_of(p.max_y)}}}},
                {"walls", json::array()},
                {"zones", json::array()},
                {"teams", json::array()}};
-  for (const auto& w : p.walls) plan["walls"].push_back({w.ax, w.ay, w.bx, w.by});
+  for (const auto& w : p.walls)
+    plan["walls"].push_back({short_of(w.ax), short_of(w.ay), short_of(w.bx), short_of(w.by)});
   for (const auto& z : p.zones)
-    plan["zones"].push_back(
-        {{"name", z.name}, {"min", {z.min_x, z.min_y}}, {"max", {z.max_x, z.max_y}}});
+    plan["zones"].push_back({{"name", z.name},
+                             {"min", {short_of(z.min_x), short_of(z.min_y)}},
+                             {"max", {short_of(z.max_x), short_of(z.max_y)}}});
   for (const auto& t : p.teams)
     plan["teams"].push_back({{"id", t.id}, {"name", t.name}, {"color", hex_colour(t.color_rgb)}});
   json agents = json::array();
   for (const AgentInstance& a : snapshot.agents)
-    agents.push_back({a.id, a.x, a.y, a.heading, a.kind, a.team, a.flags, a.mark});
+    agents.push_back(
+        {a.id, short_of(a.x), short_of(a.y), short_of(a.heading), a.kind, a.team, a.flags, a.mark});
   const json doc = {{"format", kFormat},       {"version", kVersion},
                     {"tick", snapshot.tick},   {"mode", snapshot.mode},
                     {"plan", std::move(plan)}, {"agents", std::move(agents)}};
   std::ofstream out(path, std::ios::binary | std::ios::trunc);
   if (!out)
     throw RenderError("snapshot file " + path + ": cannot create (" + std::strerror(errno) + ")");
-  out << doc.dump() << '\n';
+  // Names come from the network: bytes that are not UTF-8 are written as U+FFFD, not refused.
+  out << doc.dump(-1, ' ', false, json::error_handler_t::replace) << '\n';
   out.flush();
   if (!out) throw RenderError("snapshot file " + path + ": write failed");
 }
