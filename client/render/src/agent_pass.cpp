@@ -74,7 +74,7 @@ void main() {
     band = vec2(max(ring_outer + 1.5, r * 1.55), max(ring_outer + 3.5, r * 1.9 + 2.0));
     mode.z = 1.0;
   }
-  float extent = max(ring_outer, band.y) + 1.0;
+  float extent = max(ring_outer, band.y) + 0.5;  // coverage reaches 0 half a pixel out
   mode.w = extent;
   // The PLAIN draw takes discs with nothing round them, the other the rest; each moves the
   // other's agents out of the clip volume (a point there costs next to nothing). Plain is
@@ -120,7 +120,7 @@ void main() {
 #endif
   float d = length(q);
   // Outside every layer: llvmpipe skips the rest for a block of pixels all discarded here.
-  if (d > v_mode.w - 0.5) discard;
+  if (d > v_mode.w) discard;
   float r = v_geom.x;
   float body = clamp(r - d + 0.5, 0.0, 1.0);
   float along = dot(q, v_dir);
