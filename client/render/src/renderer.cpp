@@ -64,7 +64,8 @@ void Renderer::draw(const Frame& frame) {
   }
   r.shapes.draw(r.mesh, view);
 
-  r.agents.set_teams(frame.plan != nullptr ? frame.plan->teams : std::vector<FloorPlan::Team>{});
+  static const std::vector<FloorPlan::Team> kNoTeams;
+  r.agents.set_teams(frame.plan != nullptr ? frame.plan->teams : kNoTeams);  // no copy
   r.agents.draw(frame.agents, view);
 
   r.hud.draw(frame);
