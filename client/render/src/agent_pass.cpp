@@ -23,8 +23,10 @@ constexpr float kQuad[] = {-1, -1, 1, -1, -1, 1, 1, 1};
 //   heading     a dark stroke from 0.2 r to the rim along the heading
 //
 // The fragment shader is straight-line arithmetic on the distance from the centre: llvmpipe
-// runs both sides of a branch, so there are none, and dashes come from octant signs, not atan.
-// It is the bulk of a frame's cost at 10k agents, so it stays this small.
+// runs both sides of a branch, so there are none (only an early discard outside the disc,
+// which lets it skip blocks of pixels), and dashes come from octant signs, not atan. It is
+// the bulk of a frame's cost at 10k agents, so it stays this small; the PLAIN variant (the
+// crowd) has only the body and the heading mark.
 //
 // Two ways to get the disc's square on screen, the same shading: POINTS (one vertex an agent,
 // gl_PointSize; llvmpipe rasterises a point as one rectangle, about twice as fast as an

@@ -1,7 +1,8 @@
 #pragma once
-// Every agent as a disc with a heading mark, in one instanced draw: the AgentInstance array is
-// uploaded as it is (20 bytes an agent) and the shaders do the rest, so the CPU cost per agent
-// is the copy. Team ring colours come from a 256-entry texture indexed by team id.
+// Every agent as a disc with a heading mark: the AgentInstance array is uploaded once as it is
+// (20 bytes an agent) and two draws over it do the rest (the crowd with a cheap shader, then
+// people, players and teams on top), so the CPU cost per agent is the copy. Team ring colours
+// come from a 256-entry texture indexed by team id.
 
 #include <span>
 #include <vector>
