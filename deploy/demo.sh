@@ -14,11 +14,13 @@
 # until Ctrl-C (with --window, until the window is closed). --window is the script's own;
 # every other argument goes to throng-server.
 #
-# The client's size and rate (THRONG_DEMO_SIZE, default 960x540; THRONG_DEMO_FPS, default 20)
-# are what the 2-core machine this was written on renders and encodes (H.264) beside the
-# server and the bots without making the server's ticks late (docs/client.md has the
-# figures); the client also runs at a lower CPU priority (nice 10), so when the machine is
-# short of time the video repeats frames rather than the server falling behind.
+# The client records 640x360 at 20 fps (THRONG_DEMO_SIZE, THRONG_DEMO_FPS) and draws its last
+# frame again at 1280x720 for the PNG (THRONG_DEMO_PNG_SIZE). On the 2-core machine this was
+# written on, that costs the client about 0.45 of a core (drawing ~17 ms and H.264 encoding
+# ~6 ms a frame) beside the server's ~0.4 and the bots', so the server's ticks stay on time;
+# 960x540 at 20 fps needs ~1.9 cores and made the server late (docs/client.md has the figures).
+# The client also runs at the lowest CPU priority (nice 19): when the machine is short of
+# time, its video repeats frames (its length stays real) rather than the server falling behind.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 
@@ -48,7 +50,7 @@ if [[ "${seconds}" == "0" && "${window}" == "0" ]]; then
   exec "${server}" --scene content/scenes/plaza.json "${server_args[@]}"
 fi
 
-tmp="$(mktemp -d)"
+tmp="$(mktemp -d -t throng-demo.XXXXXX)"
 server_pid=""
 cleanup() {
   [[ -n "${server_pid}" ]] && kill "${server_pid}" 2>/dev/null || true

@@ -89,15 +89,8 @@ void run_headless(const Options& o) {
   std::string extra;
   const double n = static_cast<double>(std::max<size_t>(1, rendered));
   extra = fmt::format(", draw {:.1f} ms/frame", draw_ms / n);
-  if (video) {
-    // Slots not reached (stopped early) stay unwritten: the video is as long as the run was.
-    const auto phase = Clock::now();
-    video->close();
-    encode_ms += ms_since(phase);
-    extra += fmt::format(", encode {:.1f} ms/frame, video {} frames ({})", encode_ms / n,
-                         video->frames(), video->codec());
-    spdlog::info("wrote {} ({} frames at {} fps)", o.video, video->frames(), o.fps);
-  }
+  // The PNG before the video's flush (which takes a while), so that a frame drawn again at
+  // the PNG's size follows the run's last one at once.
   if (!o.png.empty()) {
     if (o.png_width != o.width || o.png_height != o.height) {
       // The last moment drawn once more at the PNG's size (the camera refits or keeps its
@@ -111,6 +104,15 @@ void run_headless(const Options& o) {
     }
     context->read_rgb(rgb);
     write_png_output(o.png, context->width(), context->height(), rgb);
+  }
+  if (video) {
+    // Slots not reached (stopped early) stay unwritten: the video is as long as the run was.
+    const auto phase = Clock::now();
+    video->close();
+    encode_ms += ms_since(phase);
+    extra += fmt::format(", encode {:.1f} ms/frame, video {} frames ({})", encode_ms / n,
+                         video->frames(), video->codec());
+    spdlog::info("wrote {} ({} frames at {} fps)", o.video, video->frames(), o.fps);
   }
   if (!o.save_snapshot.empty()) write_snapshot_output(o.save_snapshot, live.snapshot_file());
   log_run_summary(live, rendered, seconds, extra);

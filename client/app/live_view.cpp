@@ -118,10 +118,15 @@ void LiveView::update(bool follow) {
 }
 
 void LiveView::send(const render::WorldRect& visible, float move_x, float move_y) {
-  protocol::Viewport v{visible.min_x, visible.min_y, visible.max_x, visible.max_y};
-  if (std::isfinite(v.min_x) && std::isfinite(v.min_y) && std::isfinite(v.max_x) &&
-      std::isfinite(v.max_y)) {
+  const protocol::Viewport v{visible.min_x, visible.min_y, visible.max_x, visible.max_y};
+  if (viewport_worth_sending(v, plans_.plan(), viewport_sent_)) {
+    if (!viewport_sent_) {
+      spdlog::info(
+          "viewport: sending ({:.1f}, {:.1f})..({:.1f}, {:.1f}) m and from now on every frame",
+          v.min_x, v.min_y, v.max_x, v.max_y);
+    }
     session_->set_viewport(v);
+    viewport_sent_ = true;
   }
   if (options_.role == Role::Player) session_->set_input(to_client_input(move_x, move_y));
 }

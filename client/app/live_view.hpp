@@ -31,7 +31,8 @@ public:
   // Samples the world now (Session::clock_s) and refreshes agents, plan and HUD. `follow`:
   // pick and mark an agent to follow.
   void update(bool follow);
-  // Every frame: the visible rectangle (interest management) and, for players, the stick.
+  // Every frame: the visible rectangle (interest management; not while it shows the whole
+  // floor, see viewport_worth_sending) and, for players, the stick.
   void send(const render::WorldRect& visible, float move_x, float move_y);
 
   [[nodiscard]] const render::FloorPlan* plan() const { return plans_.plan(); }
@@ -68,6 +69,7 @@ private:
   client::ConnectionState state_ = client::ConnectionState::Idle;
   bool ever_streamed_ = false;
   uint64_t state_changes_ = 0;
+  bool viewport_sent_ = false;
 };
 
 }  // namespace throng::client_app

@@ -120,6 +120,18 @@ const render::AgentInstance* find_instance(std::span<const render::AgentInstance
   return nullptr;
 }
 
+bool viewport_worth_sending(const protocol::Viewport& v, const render::FloorPlan* plan,
+                            bool sent_before) {
+  const bool finite = std::isfinite(v.min_x) && std::isfinite(v.min_y) && std::isfinite(v.max_x) &&
+                      std::isfinite(v.max_y);
+  if (!finite || !(v.max_x > v.min_x) || !(v.max_y > v.min_y)) return false;
+  if (sent_before) return true;
+  if (plan == nullptr) return false;
+  const bool shows_all = v.min_x <= plan->min_x && v.min_y <= plan->min_y &&
+                         v.max_x >= plan->max_x && v.max_y >= plan->max_y;
+  return !shows_all;
+}
+
 protocol::ClientInput to_client_input(float move_x, float move_y) {
   if (!std::isfinite(move_x) || !std::isfinite(move_y)) return {};
   const float len = std::hypot(move_x, move_y);

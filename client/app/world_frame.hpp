@@ -57,6 +57,15 @@ uint32_t choose_followed(std::span<const client::RenderAgent> agents, uint32_t o
 const render::AgentInstance* find_instance(std::span<const render::AgentInstance> agents,
                                            uint32_t id);
 
+// Whether to send `visible` as the viewport. A viewport makes the server encode a view of
+// this client's own every snapshot instead of sharing the one everybody without a viewport
+// gets, so a view that shows the whole floor (the fitted camera, as headless recordings use)
+// is not sent: it would cull nothing. Once one has been sent it is sent every frame (a
+// session cannot take its viewport back), also when zoomed out again. False for a
+// non-finite or empty rectangle, and while the plan is unknown.
+bool viewport_worth_sending(const protocol::Viewport& visible, const render::FloorPlan* plan,
+                            bool sent_before);
+
 // A stick (-1..1 each, +y north) as the wire's input: clamped to length 1, × 32767.
 protocol::ClientInput to_client_input(float move_x, float move_y);
 

@@ -134,6 +134,20 @@ TEST(ClientAppFrame, FollowsTheOwnLeaderThenWhomItFollowedThenATrackedLeader) {
   EXPECT_EQ(client_app::choose_followed(crowd, none, none), none);
 }
 
+TEST(ClientAppFrame, AViewportIsSentOnceItCullsSomething) {
+  render::FloorPlan plan;
+  plan.max_x = 40;
+  plan.max_y = 20;
+  const protocol::Viewport all{-2, -5, 42, 25}, part{5, 5, 15, 12};
+  EXPECT_FALSE(client_app::viewport_worth_sending(all, &plan, false));     // fitted: culls nothing
+  EXPECT_FALSE(client_app::viewport_worth_sending(part, nullptr, false));  // no scene yet
+  EXPECT_TRUE(client_app::viewport_worth_sending(part, &plan, false));
+  EXPECT_TRUE(client_app::viewport_worth_sending(all, &plan, true));  // sent once: always
+  const protocol::Viewport empty{5, 5, 5, 9}, nan{std::nanf(""), 0, 1, 1};
+  EXPECT_FALSE(client_app::viewport_worth_sending(empty, &plan, true));
+  EXPECT_FALSE(client_app::viewport_worth_sending(nan, &plan, true));
+}
+
 TEST(ClientAppFrame, StickIsClampedAndScaled) {
   auto in = client_app::to_client_input(1, 0);
   EXPECT_EQ(in.move_x, 32767);
