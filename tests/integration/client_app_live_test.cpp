@@ -40,6 +40,8 @@ TEST(ClientAppLive, RendersTheServersWorldAndSavesIt) {
   ASSERT_TRUE(r.exited) << r.output;
   ASSERT_EQ(r.exit_code, 0) << r.output;
   EXPECT_NE(r.output.find("connection: streaming"), std::string::npos) << r.output;
+  // Fitted to the whole floor: no viewport, the server's shared view (all 200 agents).
+  EXPECT_EQ(r.output.find("viewport: sending"), std::string::npos) << r.output;
 
   const auto img = test::read_png(dir.file("live.png"));
   ASSERT_FALSE(img.empty()) << r.output;
@@ -62,6 +64,30 @@ TEST(ClientAppLive, RendersTheServersWorldAndSavesIt) {
   bool own_leader = false;
   for (const auto& a : saved.agents) own_leader |= (a.mark & render::kMarkOwnLeader) != 0;
   EXPECT_TRUE(own_leader) << "the player's leader is marked";
+}
+
+}  // namespace
+
+namespace {
+
+TEST(ClientAppLive, AFollowingPlayerSendsItsViewport) {
+  // Following zooms in on the own leader: the view no longer shows the whole floor, so the
+  // client starts sending it as its viewport (a fitted view sends none, see the test above).
+  std::string error;
+  auto server = throng::test::SimServer::start({}, error);
+  ASSERT_TRUE(server) << error;
+  throng::test::ClientAppDir dir;
+  const std::vector<std::string> args{"--server",   "127.0.0.1:" + std::to_string(server->port()),
+                                      "--headless", "--seconds",
+                                      "2",          "--fps",
+                                      "10",         "--width",
+                                      "160",        "--height",
+                                      "90",         "--role",
+                                      "player",     "--follow"};
+  const auto r = throng::test::start_client(args, dir)->wait(std::chrono::seconds(60));
+  ASSERT_TRUE(r.exited) << r.output;
+  ASSERT_EQ(r.exit_code, 0) << r.output;
+  EXPECT_NE(r.output.find("viewport: sending"), std::string::npos) << r.output;
 }
 
 }  // namespace
