@@ -11,6 +11,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdlib>
+#include <cstring>
 #include <stdexcept>
 #include <string>
 #include <variant>
@@ -73,14 +74,22 @@ private:
     m.types = types;
     for (int k = 0; k < argc; ++k) {
       switch (types[k]) {
-        case 'i':
-          m.args.emplace_back(argv[k]->i);
+        // liblo's argv point into the message, 4-byte aligned; lo_arg wants 8 (it holds
+        // doubles): read the bytes, not the union's members.
+        case 'i': {
+          int32_t v = 0;
+          std::memcpy(&v, argv[k], sizeof v);
+          m.args.emplace_back(v);
           break;
-        case 'f':
-          m.args.emplace_back(argv[k]->f);
+        }
+        case 'f': {
+          float v = 0;
+          std::memcpy(&v, argv[k], sizeof v);
+          m.args.emplace_back(v);
           break;
+        }
         case 's':
-          m.args.emplace_back(std::string(&argv[k]->s));
+          m.args.emplace_back(std::string(reinterpret_cast<const char*>(argv[k])));
           break;
         default:
           m.args.emplace_back(std::string("<type ") + types[k] + ">");
