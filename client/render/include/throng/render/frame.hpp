@@ -55,13 +55,13 @@ inline constexpr uint8_t kMarkFollowed = 1u << 1;   // the camera follows it
 
 // One agent as drawn. 20 bytes, the layout of the instance buffer.
 struct AgentInstance {
-  uint32_t id = 0;    // wire id (trails are kept by id)
+  uint32_t id = 0;     // wire id (trails are kept by id)
   float x = 0, y = 0;  // m
-  float heading = 0;  // rad, 0 along +x, counter-clockwise
-  uint8_t kind = 0;   // AgentKind
-  uint8_t team = 0;   // 0: none, else FloorPlan::Team::id
-  uint8_t flags = 0;  // kAgent*
-  uint8_t mark = 0;   // kMark*
+  float heading = 0;   // rad, 0 along +x, counter-clockwise
+  uint8_t kind = 0;    // AgentKind
+  uint8_t team = 0;    // 0: none, else FloorPlan::Team::id
+  uint8_t flags = 0;   // kAgent*
+  uint8_t mark = 0;    // kMark*
 };
 static_assert(sizeof(AgentInstance) == 20);
 
@@ -90,8 +90,8 @@ struct Hud {
   uint32_t people = 0;  // tracked people (tracked + ghosts)
   std::string mode;     // game mode, "" when unknown
   std::vector<HudTeam> scores;
-  std::string status;             // connection state, one line ("streaming 127.0.0.1:7777")
-  std::string overlay;            // large centred text ("reconnecting…"); empty: none
+  std::string status;              // connection state, one line ("streaming 127.0.0.1:7777")
+  std::string overlay;             // large centred text ("reconnecting…"); empty: none
   std::vector<std::string> lines;  // recent events, newest last
 };
 
