@@ -3,6 +3,7 @@
 // control OSC on a TUIO frame, received by liblo on loopback.
 
 #include <chrono>
+#include <cstdio>
 #include <set>
 #include <string>
 
@@ -133,6 +134,46 @@ TEST(TuioLink, DirectorEventsBecomeShowControlMessages) {
   EXPECT_GE(bundles, 2u) << "a frame: the people's source and the objects'";
   EXPECT_EQ((*link)->counters().events, 3u);
   EXPECT_NE((*link)->summary().find("frames 1"), std::string::npos) << (*link)->summary();
+}
+
+// What the tick thread pays: a snapshot on frame ticks (when the network took none) and a
+// pointer handed over; the encoding is the sender thread's.
+TEST(TuioLink, TheTickThreadOnlyTakesASnapshot) {
+  auto scene =
+      throng::scene::load_scene_file(std::string(THRONG_SOURCE_DIR) + "/content/scenes/plaza.json");
+  ASSERT_TRUE(scene.ok()) << scene.error().message;
+  auto director = throng::game::Director::create(*scene, {1});
+  ASSERT_TRUE(director.ok()) << director.error().message;
+  throng::test::OscReceiver rx;
+  TuioOptions o;
+  o.destinations = "127.0.0.1:" + std::to_string(rx.port());
+  o.agents = 5000;
+  auto link = throng::app::TuioLink::start(*scene, o);
+  ASSERT_TRUE(link.ok()) << link.error().message;
+  double with_snapshot_s = 0, shared_s = 0;
+  int frames = 0;
+  for (int tick = 0; tick < 120; ++tick) {
+    (*director)->tick({}, {});
+    if ((*director)->wire_tick() % 2 != 0) continue;
+    const bool shared = (frames % 2) == 1;  // every other frame, as if the network took one
+    throng::protocol::ViewPtr view = shared ? (*director)->snapshot() : nullptr;
+    const auto start = std::chrono::steady_clock::now();
+    (*link)->after_tick(**director, {}, view);
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    (shared ? shared_s : with_snapshot_s) += s;
+    ++frames;
+    (void)rx.drain(1ms, 5ms);  // keep the socket buffer from overflowing
+  }
+  (*link)->flush();
+  const double half = frames / 2.0;
+  std::printf(
+      "%zu agents: after_tick %.1f us with its own snapshot, %.1f us with the "
+      "network's; sender: %s\n",
+      (*director)->world().size(), with_snapshot_s / half * 1e6, shared_s / half * 1e6,
+      (*link)->summary().c_str());
+  EXPECT_LT(shared_s / half, 0.002) << "a pointer handed over under a short lock";
+  EXPECT_GT((*link)->counters().frames, 0u);
 }
 
 }  // namespace
