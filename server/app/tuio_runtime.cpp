@@ -171,7 +171,6 @@ sim::Status read_tuio_section(const std::string& scene_text, TuioOptions& option
     p.number("window", 0.0, 1.0, sc.pacing.window_s);
     p.integer("burst_bytes", 1500, 16u << 20, sc.pacing.burst_bytes);
   }
-  if (!st.ok()) st.message = "scene: " + st.message;
   return st;
 }
 
