@@ -9,10 +9,11 @@ throng_test(throng_client_app_unit_tests LABEL unit
 
 # The executable: a saved snapshot rendered headless (pixels at the agents), against an
 # in-process server on loopback (PNG, video, saved state = the server's), and bad servers
-# (garbage on the control channel, a server that goes away and comes back).
+# (garbage on the control channel, a server that goes away and comes back); the window with no
+# display and under xvfb-run.
 throng_test(throng_client_app_tests LABEL integration
   SOURCES integration/client_app_snapshot_test.cpp integration/client_app_live_test.cpp
-          integration/client_app_bad_server_test.cpp
+          integration/client_app_bad_server_test.cpp integration/client_app_window_test.cpp
   LIBS throng::render throng::client_net throng::net throng::director throng::sim
        opencv_core opencv_imgcodecs)
 target_compile_definitions(throng_client_app_tests PRIVATE
