@@ -77,7 +77,8 @@ bot_status=0
 client_status=0
 if [[ -n "${port}" ]]; then
   if [[ "${seconds}" == "0" ]]; then  # --window until it is closed, then the server stops
-    "${client}" --server "127.0.0.1:${port}" --window --width "${width}" --height "${height}" \
+    "${client}" --server "127.0.0.1:${port}" --window --width "${png_size%x*}" \
+      --height "${png_size#*x}" \
       || client_status=$?
     kill -INT "${server_pid}" 2>/dev/null || true
   else
@@ -88,7 +89,7 @@ if [[ -n "${port}" ]]; then
     bots_pid=$!
     if [[ "${window}" == "1" ]]; then
       "${client}" --server "127.0.0.1:${port}" --window --seconds "${client_seconds}" \
-        --width "${width}" --height "${height}" 2> >(tee "${tmp}/client.log" >&2) \
+        --width "${png_size%x*}" --height "${png_size#*x}" 2> >(tee "${tmp}/client.log" >&2) \
         || client_status=$?
     else
       nice -n 19 "${client}" --server "127.0.0.1:${port}" --headless \
@@ -115,7 +116,11 @@ echo
 echo "==== Throng demo summary ===="
 grep -E '\] (summary|world|people|net):' "${tmp}/server.log" | sed 's/^.*\] \[info\] /server /' || true
 if [[ -s "${tmp}/client.log" ]]; then
-  echo "---- render client (throng-client, ${size} at ${fps} fps) ----"
+  if [[ "${window}" == "1" ]]; then
+    echo "---- render client (throng-client, a ${png_size} window) ----"
+  else
+    echo "---- render client (throng-client, headless ${size} at ${fps} fps) ----"
+  fi
   grep -E 'throng-client: ' "${tmp}/client.log" | sed 's/^.*\] throng-client: /client /' || true
 fi
 if [[ -s "${tmp}/bots.txt" ]]; then

@@ -2,7 +2,9 @@
 // keys toggle the HUD (H), trails (T), full screen (F/F11), following (L) and fit (Home/0);
 // players steer with WASD/arrows or a gamepad's left stick. Until closed, Esc, or --seconds.
 
+#include <algorithm>
 #include <chrono>
+#include <thread>
 
 #include <spdlog/spdlog.h>
 
@@ -12,6 +14,13 @@
 #include "throng/render/window.hpp"
 
 namespace throng::client_app {
+
+namespace {
+// Vsync paces a window on a real display; where it does not (Xvfb, some drivers) frames are
+// spaced at least this far apart so that the client does not take a whole core for frames
+// nobody can see.
+constexpr double kMaxWindowFps = 60.0;
+}  // namespace
 
 void run_window(const Options& o) {
   using Clock = std::chrono::steady_clock;
@@ -30,7 +39,12 @@ void run_window(const Options& o) {
   size_t frames = 0;
   const auto start = Clock::now();
   double last_s = 0;
+  auto next_frame = start;
+  const auto min_period = std::chrono::duration_cast<Clock::duration>(
+      std::chrono::duration<double>(1.0 / kMaxWindowFps));
   for (;;) {
+    std::this_thread::sleep_until(next_frame);
+    next_frame = std::max(next_frame + min_period, Clock::now());
     const auto in = window->poll();
     if (in.quit || stop_requested()) break;
     if (in.toggle_hud) toggles.hud = !toggles.hud;
