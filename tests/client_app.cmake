@@ -15,7 +15,7 @@ throng_test(throng_client_app_tests LABEL integration
   SOURCES integration/client_app_snapshot_test.cpp integration/client_app_live_test.cpp
           integration/client_app_bad_server_test.cpp integration/client_app_window_test.cpp
   LIBS throng::render throng::client_net throng::net throng::director throng::sim
-       opencv_core opencv_imgcodecs)
+       opencv_core opencv_imgcodecs opencv_videoio)
 target_compile_definitions(throng_client_app_tests PRIVATE
   THRONG_CLIENT_EXE="$<TARGET_FILE:throng-client>")
 add_dependencies(throng_client_app_tests throng-client)

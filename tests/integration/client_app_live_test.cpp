@@ -7,6 +7,8 @@
 
 #include <filesystem>
 
+#include <opencv2/videoio.hpp>
+
 #include "client_app_support.hpp"
 
 namespace {
@@ -51,6 +53,14 @@ TEST(ClientAppLive, RendersTheServersWorldAndSavesIt) {
   EXPECT_GT(std::filesystem::file_size(dir.file("live.mp4")), 1000u);
   // 3 s at 15 fps: 45 frames in the video, however many the machine rendered.
   EXPECT_NE(r.output.find("video 45 frames"), std::string::npos) << r.output;
+  cv::VideoCapture video(dir.file("live.mp4"));
+  ASSERT_TRUE(video.isOpened());
+  int frames = 0;
+  for (cv::Mat f; video.read(f); ++frames) {
+    ASSERT_EQ(f.cols, 320);
+    ASSERT_EQ(f.rows, 180);
+  }
+  EXPECT_EQ(frames, 45);  // it plays back, every slot there
 
   const auto saved = render::read_snapshot_file(dir.file("live.json"));
   EXPECT_EQ(saved.plan.name, "yard");
