@@ -1,7 +1,6 @@
 #include "options.hpp"
 
 #include <charconv>
-#include <map>
 
 #include <CLI/CLI.hpp>
 
@@ -19,10 +18,14 @@ void add_options(CLI::App& app, Options& o) {
       "--window", [&o] { o.display = Display::Window; }, "Open a window (GLFW)");
   headless->excludes(window);
   app.add_flag("--fullscreen", o.fullscreen, "Window: start full screen");
-  const std::map<std::string, Role> roles{{"spectator", Role::Spectator}, {"player", Role::Player}};
-  app.add_option("--role", o.role, "spectator watches, player steers its own leader")
-      ->transform(CLI::CheckedTransformer(roles, CLI::ignore_case))
-      ->capture_default_str();
+  app.add_option_function<std::string>(
+         "--role",
+         [&o](const std::string& role) {
+           o.role = role == "player" ? Role::Player : Role::Spectator;
+         },
+         "spectator watches, player steers its own leader")
+      ->transform(CLI::IsMember({"spectator", "player"}, CLI::ignore_case))
+      ->default_str("spectator");
   app.add_option("--name", o.name, "Name the server shows operators")->capture_default_str();
   app.add_option("--width", o.width, "Framebuffer width (px)")
       ->check(CLI::Range(16, 8192))
