@@ -472,10 +472,10 @@ class Parser {
 public:
   SceneDesc parse(const json& doc) {
     // "tuio" is throng-server's output policy (docs/tuio.md), read and checked there.
-    const Object root(doc, "",
-                      {"name", "description", "bounds", "walls", "goals", "plans", "spawners",
-                       "crowd", "forces", "sim", "field_resolution", "cameras", "fusion", "game",
-                       "tuio"});
+    const Object root(
+        doc, "",
+        {"name", "description", "bounds", "walls", "goals", "plans", "spawners", "crowd", "forces",
+         "sim", "field_resolution", "cameras", "fusion", "game", "tuio"});
     if (const json* j = root.find("name")) scene_.name = read_string(*j, root.path("name"));
     if (const json* j = root.find("description")) read_string(*j, root.path("description"));
     scene_.bounds = read_rect(root.required("bounds"), root.path("bounds"));
