@@ -1,10 +1,9 @@
 #include "options.hpp"
 
-#include <charconv>
-
 #include <CLI/CLI.hpp>
 
 #include "errors.hpp"
+#include "throng/client/address.hpp"
 
 namespace throng::client_app {
 
@@ -71,7 +70,7 @@ void finish_options(Options& o) {
     }
     return;
   }
-  if (!split_host_port(o.server, o.host, o.port)) {
+  if (!client::split_host_port(o.server, o.host, o.port)) {
     bad("--server: expected HOST:PORT (or [IPv6]:PORT), got '" + o.server + "'");
   }
   if (o.display == Display::Window && !o.video.empty()) {
@@ -83,29 +82,6 @@ void finish_options(Options& o) {
   }
   if (o.png_width == 0) o.png_width = o.width;
   if (o.png_height == 0) o.png_height = o.height;
-}
-
-bool split_host_port(const std::string& text, std::string& host, uint16_t& port) {
-  std::string h, p;
-  if (!text.empty() && text.front() == '[') {  // [v6]:port
-    const auto close = text.find(']');
-    if (close == std::string::npos || close + 1 >= text.size() || text[close + 1] != ':')
-      return false;
-    h = text.substr(1, close - 1);
-    p = text.substr(close + 2);
-  } else {
-    const auto colon = text.rfind(':');
-    if (colon == std::string::npos || text.find(':') != colon) return false;
-    h = text.substr(0, colon);
-    p = text.substr(colon + 1);
-  }
-  if (h.empty() || p.empty()) return false;
-  unsigned value = 0;
-  const auto [end, ec] = std::from_chars(p.data(), p.data() + p.size(), value);
-  if (ec != std::errc{} || end != p.data() + p.size() || value == 0 || value > 65535) return false;
-  host = h;
-  port = static_cast<uint16_t>(value);
-  return true;
 }
 
 }  // namespace throng::client_app

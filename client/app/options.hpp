@@ -50,7 +50,5 @@ void add_options(CLI::App& app, Options& o);
 // Checks what CLI11 cannot check option by option and fills the derived fields; throws
 // AppError(BadOptions) naming the problem.
 void finish_options(Options& o);
-// Splits "HOST:PORT" / "[V6]:PORT"; false if malformed.
-bool split_host_port(const std::string& text, std::string& host, uint16_t& port);
 
 }  // namespace throng::client_app

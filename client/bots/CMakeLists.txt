@@ -1,7 +1,6 @@
 # throng-bots: many clients in one process for load tests.
 add_executable(throng-bots
   main.cpp
-  options.cpp  # HOST:PORT
   swarm.cpp    # sessions, ramp, scripted players, polling
   report.cpp   # aggregation, JSON and text
 )

@@ -18,6 +18,7 @@
 #include <CLI/CLI.hpp>
 
 #include "options.hpp"
+#include "throng/client/address.hpp"
 #include "report.hpp"
 #include "swarm.hpp"
 
@@ -55,7 +56,7 @@ int main(int argc, char** argv) {
 
   spdlog::set_default_logger(spdlog::stderr_color_mt("bots"));
   spdlog::set_level(spdlog::level::from_str(o.log_level));
-  if (!throng::bots::split_host_port(o.server, o.host, o.port)) {
+  if (!throng::client::split_host_port(o.server, o.host, o.port)) {
     spdlog::error("--server: expected HOST:PORT (or [IPv6]:PORT), got '{}'", o.server);
     return 2;
   }

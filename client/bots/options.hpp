@@ -22,7 +22,4 @@ struct Options {
   uint16_t port = 0;
 };
 
-// Splits "HOST:PORT" / "[V6]:PORT"; false if malformed.
-bool split_host_port(const std::string& text, std::string& host, uint16_t& port);
-
 }  // namespace throng::bots

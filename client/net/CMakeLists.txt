@@ -6,6 +6,7 @@ add_library(throng_client_net
   src/session_stream.cpp     # UDP handshake and snapshot stream
   src/snapshot_receiver.cpp  # reassembly, baselines, acks (no sockets)
   src/interpolation.cpp      # render-time world (no sockets)
+  src/address.cpp            # HOST:PORT on clients' command lines
 )
 add_library(throng::client_net ALIAS throng_client_net)
 target_include_directories(throng_client_net PUBLIC include PRIVATE src)

@@ -1,5 +1,5 @@
 // throng-client's command line: the two forms scripts rely on parse, the checks across options
-// refuse what cannot work, HOST:PORT splits like the bots'.
+// refuse what cannot work, HOST:PORT splits..
 
 #include <gtest/gtest.h>
 
@@ -10,6 +10,7 @@
 
 #include "errors.hpp"
 #include "options.hpp"
+#include "throng/client/address.hpp"
 
 namespace {
 
@@ -107,14 +108,14 @@ TEST(ClientAppOptions, ImpossibleCombinationsAreBadOptions) {
 TEST(ClientAppOptions, HostPortSplits) {
   std::string host;
   uint16_t port = 0;
-  EXPECT_TRUE(throng::client_app::split_host_port("localhost:1", host, port));
+  EXPECT_TRUE(throng::client::split_host_port("localhost:1", host, port));
   EXPECT_EQ(host, "localhost");
   EXPECT_EQ(port, 1);
-  EXPECT_TRUE(throng::client_app::split_host_port("[::1]:7777", host, port));
+  EXPECT_TRUE(throng::client::split_host_port("[::1]:7777", host, port));
   EXPECT_EQ(host, "::1");
   EXPECT_EQ(port, 7777);
   for (const char* bad : {"", ":1", "h:", "h:0", "h:65536", "h:1x", "::1:7", "[::1]7", "[::1]:"}) {
-    EXPECT_FALSE(throng::client_app::split_host_port(bad, host, port)) << bad;
+    EXPECT_FALSE(throng::client::split_host_port(bad, host, port)) << bad;
   }
 }
 

@@ -1,8 +1,8 @@
-#include "options.hpp"
+#include "throng/client/address.hpp"
 
 #include <charconv>
 
-namespace throng::bots {
+namespace throng::client {
 
 bool split_host_port(const std::string& text, std::string& host, uint16_t& port) {
   std::string h, p;
@@ -27,4 +27,4 @@ bool split_host_port(const std::string& text, std::string& host, uint16_t& port)
   return true;
 }
 
-}  // namespace throng::bots
+}  // namespace throng::client
