@@ -18,9 +18,9 @@
 #include <CLI/CLI.hpp>
 
 #include "options.hpp"
-#include "throng/client/address.hpp"
 #include "report.hpp"
 #include "swarm.hpp"
+#include "throng/client/address.hpp"
 
 int main(int argc, char** argv) {
   using throng::bots::Options;
