@@ -77,9 +77,10 @@ void HudCounters::event(const protocol::Event& e) {
   using protocol::EventKind;
   std::string line;
   switch (e.kind) {
-    case EventKind::ModeChange:
+    case EventKind::ModeChange:  // a new mode starts with no scores (SPEC.md §3.5)
       mode_ = e.text.empty() ? "mode " + std::to_string(e.value) : e.text;
       line = "mode: " + mode_;
+      scores_.clear();
       break;
     case EventKind::Score:
       // agent_id is the team id for this kind (SPEC.md §3.5).
@@ -89,8 +90,9 @@ void HudCounters::event(const protocol::Event& e) {
         t.score = e.value;
       }
       break;
-    case EventKind::RoundStarted:
+    case EventKind::RoundStarted:  // scores count per round
       line = "round " + std::to_string(e.value) + " started";
+      scores_.clear();
       break;
     case EventKind::RoundEnded:
       line = e.text.empty() ? "round ended" : "round ended: " + e.text;

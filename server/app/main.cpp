@@ -655,6 +655,14 @@ int run(const Options& options) {
                  options.net.budget_kbps, options.net.encrypt ? ", encrypted" : "",
                  options.net.operator_secret.empty() ? "" : ", operators admitted",
                  options.net.vision_secret.empty() ? "" : ", remote vision admitted");
+    // The mode the show starts in, as the event a change would send: the server hands the
+    // newest one to every client that joins (SPEC.md §3.5), so HUDs know it from the start.
+    throng::protocol::Event mode;
+    mode.kind = throng::protocol::EventKind::ModeChange;
+    const auto current = (*director)->modes().mode();
+    mode.value = static_cast<int32_t>(current);
+    mode.text = throng::sim::mode_name(current);
+    net->server->publish_event(mode);
   }
 
   throng::app::TuioOptions tuio_options = options.tuio;

@@ -295,5 +295,50 @@ TEST(DirectorNetTest, OperatorCommandsFromOtherRolesAreRefused) {
   }));
 }
 
+// Events go out only when something changes; a client that joins later still learns the mode
+// and this round's scores, right after its Welcome (SPEC.md §3.5).
+TEST(DirectorNetTest, ALateJoinerGetsTheModeAndThisRoundsScores) {
+  const auto scene = walking_scene(0);
+  auto server = start_server(scene);
+  ASSERT_TRUE(server);
+  const auto q = net::quantization_for(scene);
+  RawClient early(server->port(), q);
+  ASSERT_TRUE(early.hello(Role::Spectator).welcome);
+  auto make = [](protocol::EventKind kind, int32_t value, uint32_t agent, std::string text) {
+    protocol::Event e;
+    e.kind = kind;
+    e.value = value;
+    e.agent_id = agent;
+    e.text = std::move(text);
+    return e;
+  };
+  using protocol::EventKind;
+  server->publish_event(make(EventKind::ModeChange, 0, 0, "installation"));
+  server->publish_event(make(EventKind::Score, 3, 2, "Blue"));  // before the mode below: gone
+  server->publish_event(make(EventKind::ModeChange, 1, 0, "herding"));
+  server->publish_event(make(EventKind::Score, 2, 2, "Blue"));  // before the round: gone
+  server->publish_event(make(EventKind::RoundStarted, 2, 0, "round 2"));
+  server->publish_event(make(EventKind::Score, 1, 4, "Green"));
+  server->publish_event(make(EventKind::Score, 5, 2, "Blue"));
+  server->publish_event(make(EventKind::Score, 6, 4, "Green"));  // replaces Green's 1
+  server->publish_event(make(EventKind::Notice, 0, 0, "said once"));
+  // The early client saw all of them, so the server has handled them all.
+  for (int i = 0; i < 9; ++i) ASSERT_TRUE(early.tcp.wait_for<protocol::Event>(3000ms)) << i;
+
+  RawClient late(server->port(), q);
+  ASSERT_TRUE(late.hello(Role::Spectator).welcome);
+  std::vector<protocol::Event> got;
+  while (auto e = late.tcp.wait_for<protocol::Event>(500ms)) got.push_back(*e);
+  ASSERT_EQ(got.size(), 3u);
+  EXPECT_EQ(got[0].kind, EventKind::ModeChange);
+  EXPECT_EQ(got[0].text, "herding");
+  EXPECT_EQ(got[1].kind, EventKind::Score);
+  EXPECT_EQ(got[1].agent_id, 4u);
+  EXPECT_EQ(got[1].value, 6);
+  EXPECT_EQ(got[2].kind, EventKind::Score);
+  EXPECT_EQ(got[2].agent_id, 2u);
+  EXPECT_EQ(got[2].value, 5);
+}
+
 }  // namespace
 }  // namespace throng::test

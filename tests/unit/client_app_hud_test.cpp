@@ -95,6 +95,21 @@ TEST(ClientAppHud, ModeScoresAndLinesFromEvents) {
   EXPECT_EQ(c.mode(), "mode 2");
 }
 
+// Scores count per round, and a new mode starts with none (SPEC.md §3.5).
+TEST(ClientAppHud, ScoresStartAgainWithARoundOrAMode) {
+  HudCounters c;
+  c.event(event(EventKind::Score, 4, 2, "blue"));
+  ASSERT_EQ(c.scores().size(), 1u);
+  c.event(event(EventKind::RoundStarted, 2));
+  EXPECT_TRUE(c.scores().empty());
+  c.event(event(EventKind::Score, 1, 3, "green"));
+  ASSERT_EQ(c.scores().size(), 1u);
+  EXPECT_EQ(c.scores()[0].id, 3);
+  c.event(event(EventKind::ModeChange, 2, 0, "evacuation"));
+  EXPECT_TRUE(c.scores().empty());
+  EXPECT_EQ(c.mode(), "evacuation");
+}
+
 TEST(ClientAppHud, EventInboxIsBoundedAndThreadSafe) {
   client_app::EventInbox inbox;
   std::thread producer([&] {

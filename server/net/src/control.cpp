@@ -161,6 +161,7 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
   counters.clients.fetch_add(1);
   counters.clients_by_role[static_cast<size_t>(hello.role)].fetch_add(1);
   if (!c->send(w)) return;  // queue too small for the Welcome: the connection is gone
+  send_standing(*c);
   if (hello.role == protocol::Role::Player) push_command(PlayerJoined{id, hello.name});
 }
 

@@ -335,9 +335,41 @@ void Server::publish(Frame frame) {
 
 void Server::publish_event(const protocol::Event& event) {
   Impl& m = *impl_;
-  asio::post(m.io, [&m, frame = detail::make_frame(event)] {
+  asio::post(m.io, [&m, event, frame = detail::make_frame(event)] {
+    m.note_standing(event, frame);
     if (!m.stopping) m.broadcast(frame);
   });
+}
+
+void Server::Impl::note_standing(const protocol::Event& event, const detail::FramePtr& frame) {
+  using protocol::EventKind;
+  switch (event.kind) {
+    case EventKind::ModeChange:  // a new mode starts with no scores
+      standing_mode = frame;
+      standing_scores.clear();
+      break;
+    case EventKind::RoundStarted:  // scores count per round
+      standing_scores.clear();
+      break;
+    case EventKind::Score: {
+      // At most 255 teams: a linear search over a handful is cheaper than a map.
+      auto it = std::find_if(standing_scores.begin(), standing_scores.end(),
+                             [&](const auto& s) { return s.first == event.agent_id; });
+      if (it != standing_scores.end()) {
+        it->second = frame;
+      } else if (event.agent_id >= 1 && event.agent_id <= 255) {
+        standing_scores.emplace_back(event.agent_id, frame);
+      }
+      break;
+    }
+    default:
+      break;
+  }
+}
+
+void Server::Impl::send_standing(detail::Connection& c) const {
+  if (standing_mode) c.send(standing_mode);
+  for (const auto& [team, frame] : standing_scores) c.send(frame);
 }
 
 void Server::assign_leader(uint32_t session, uint32_t leader_wire_id) {

@@ -49,6 +49,9 @@ struct Server::Impl final : detail::ConnectionOwner {
   void end_session(detail::Session& s, protocol::ByeReason reason, const std::string& text);
   void remove_session(uint32_t id);
   void broadcast(const detail::FramePtr& frame);
+  // Keeps the events that describe the show as it is now (standing_*), for late joiners.
+  void note_standing(const protocol::Event& event, const detail::FramePtr& frame);
+  void send_standing(detail::Connection& c) const;
 
   // ---- control.cpp (ConnectionOwner) ----
   void on_message(const std::shared_ptr<detail::Connection>& c,
@@ -134,7 +137,12 @@ struct Server::Impl final : detail::ConnectionOwner {
   detail::Clock::time_point next_stats{};
   bool stopping = false;
   bool accepting = false;
-  uint32_t last_tick = 0;             // newest frame's tick (for events)
+  uint32_t last_tick = 0;  // newest frame's tick (for events)
+  // The events that say what the show is now: the newest ModeChange and each team's newest
+  // Score of this round. Events go out only when something changes, so a client that joins
+  // later gets these right after its Welcome (SPEC.md §3.5), or its HUD would know nothing.
+  detail::FramePtr standing_mode;
+  std::vector<std::pair<uint32_t, detail::FramePtr>> standing_scores;  // (team, Score)
   uint32_t frame_ticks = 1;           // ticks between the last two frames sent
   std::vector<uint8_t> recv_storage;  // receive buffers for recvmmsg
 
