@@ -84,8 +84,9 @@ if [[ -n "${port}" ]]; then
   else
     # The clients stop a little before the server, so the last frame still shows the world.
     client_seconds=$(( seconds > 6 ? seconds - 3 : 3 ))
+    # The players stay a second longer than the render client, so its last frame shows them.
     "${bots}" --server "127.0.0.1:${port}" --spectators 0 --players 2 \
-      --seconds "${client_seconds}" --log-level warn > "${tmp}/bots.txt" &
+      --seconds "$(( client_seconds + 1 ))" --log-level warn > "${tmp}/bots.txt" &
     bots_pid=$!
     if [[ "${window}" == "1" ]]; then
       "${client}" --server "127.0.0.1:${port}" --window --seconds "${client_seconds}" \

@@ -37,6 +37,11 @@ void CameraControl::fit() {
   follow_ = false;
 }
 
+void CameraControl::set_left_inset(float px) {
+  // A few pixels of air between the panel and the floor.
+  if (std::isfinite(px) && px > 0) inset_px_ = std::max(inset_px_, px + 6.0f);
+}
+
 void CameraControl::set_follow(bool on) {
   if (on && !follow_ && auto_fit_) zoom_for_follow_ = true;
   follow_ = on;
@@ -45,7 +50,7 @@ void CameraControl::set_follow(bool on) {
 void CameraControl::update(const render::FloorPlan* plan, const render::AgentInstance* target,
                            float dt_s) {
   if (plan != nullptr && (auto_fit_ || zoom_for_follow_)) {
-    const auto fitted = render::fit_view(*plan, view_.width, view_.height);
+    const auto fitted = render::fit_view_beside(*plan, view_.width, view_.height, inset_px_);
     if (auto_fit_) view_ = fitted;
     if (zoom_for_follow_) {
       view_.px_per_m = fitted.px_per_m * kFollowZoom;

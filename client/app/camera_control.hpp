@@ -22,6 +22,11 @@ public:
   void fit();  // back to the whole plan; follows no more
   void set_follow(bool on);
   [[nodiscard]] bool following() const { return follow_; }
+  // The HUD panel's right edge (Renderer::hud_right_px): the fitted view keeps the floor clear
+  // of it where there is room. Only grows, so the floor does not shift as the numbers in the
+  // panel change width.
+  void set_left_inset(float px);
+  [[nodiscard]] float left_inset() const { return inset_px_; }
   // Once per frame. plan: null until the scene is known; target: the followed agent's
   // position, or null (the view stays).
   void update(const render::FloorPlan* plan, const render::AgentInstance* target, float dt_s);
@@ -32,6 +37,7 @@ private:
   bool auto_fit_ = true;  // refit every frame (plan or size may change) until the user acts
   bool follow_ = false;
   bool zoom_for_follow_ = false;  // zoom in once the plan is known
+  float inset_px_ = 0;
 };
 
 }  // namespace throng::client_app

@@ -70,6 +70,7 @@ void run_headless(const Options& o) {
     auto phase = Clock::now();
     context->bind();
     renderer->draw(frame);
+    camera.set_left_inset(renderer->hud_right_px());
     ++rendered;
     const size_t copies = pacer.fill(t);
     if (video) {

@@ -47,9 +47,16 @@ void render_snapshot(const Options& o) {
     });
     auto renderer =
         or_render_error("renderer", [] { return std::make_unique<render::Renderer>(); });
-    const auto view = render::fit_view(snapshot.plan, o.width, o.height);
+    CameraControl camera(o.width, o.height);
+    camera.update(&snapshot.plan, nullptr, 0);
     context->bind();
-    renderer->draw(snapshot_frame(snapshot, o.snapshot, view, o.hud, o.trails));
+    renderer->draw(snapshot_frame(snapshot, o.snapshot, camera.view(), o.hud, o.trails));
+    // Once the HUD panel's width is known, again with the floor clear of it where there is room.
+    camera.set_left_inset(renderer->hud_right_px());
+    if (camera.left_inset() > 0) {
+      camera.update(&snapshot.plan, nullptr, 0);
+      renderer->draw(snapshot_frame(snapshot, o.snapshot, camera.view(), o.hud, o.trails));
+    }
     std::vector<uint8_t> rgb;
     context->read_rgb(rgb);
     write_png_output(o.png, context->width(), context->height(), rgb);
@@ -77,6 +84,7 @@ void render_snapshot(const Options& o) {
       camera.update(&snapshot.plan, nullptr, 0);
       window->bind_default_framebuffer();
       renderer->draw(snapshot_frame(snapshot, o.snapshot, camera.view(), hud, false));
+      camera.set_left_inset(renderer->hud_right_px());
       window->swap();
     }
   }

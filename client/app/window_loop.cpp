@@ -61,6 +61,7 @@ void run_window(const Options& o) {
     last_s = t;
     window->bind_default_framebuffer();
     renderer->draw(frame);
+    camera.set_left_inset(renderer->hud_right_px());
     window->swap();
     ++frames;
     if (live.refused()) {

@@ -50,6 +50,23 @@ TEST_F(RenderHud, PanelTopLeftWhenVisibleOnly) {
   EXPECT_EQ(differing(hidden, 12, 12, 180, 60, palette::kBackground), 0);
 }
 
+// The renderer says where the panel ends, so a camera can keep the floor clear of it: a
+// column just right of that edge, at the panel's height, shows no text.
+TEST_F(RenderHud, ReportsThePanelsRightEdge) {
+  frame_.hud.visible = true;
+  const Image shown = render(ctx_, renderer_, frame_);
+  const float right = renderer_.hud_right_px();
+  ASSERT_GT(right, 150.0f);
+  ASSERT_LT(right, 640.0f);
+  const int edge = static_cast<int>(right);
+  EXPECT_GT(differing(shown, edge - 40, 12, edge - 4, 26, palette::kBackground), 0);
+  EXPECT_EQ(differing(shown, edge + 2, 12, edge + 40, 26, palette::kBackground),
+            0);  // above the floor
+  frame_.hud.visible = false;
+  render(ctx_, renderer_, frame_);
+  EXPECT_EQ(renderer_.hud_right_px(), 0.0f);
+}
+
 TEST_F(RenderHud, FirstFrameAlreadyShowsThePanel) {
   // A single headless frame (a PNG of a snapshot) must have the HUD: ImGui hides a new
   // auto-sized window on its first frame unless laid out beforehand.

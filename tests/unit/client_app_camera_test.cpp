@@ -44,6 +44,25 @@ TEST(ClientAppCamera, FitsUntilTheUserPansThenStays) {
   EXPECT_NEAR(c.view().center_x, 20, 1e-3);
 }
 
+// The fitted floor moves right of the HUD panel; the inset only grows, so the floor does not
+// shift back and forth as the panel's numbers change width.
+TEST(ClientAppCamera, FittedFloorKeepsClearOfTheHudPanel) {
+  auto p = plan();
+  p.max_y = 30;  // 40 x 30 m in 16:9: room at the sides
+  CameraControl c(1280, 720);
+  c.update(&p, nullptr, 0.016f);
+  const float centred_left = render::world_to_pixel(c.view(), 0, 10).x;
+  c.set_left_inset(300);
+  c.update(&p, nullptr, 0.016f);
+  const float left = render::world_to_pixel(c.view(), 0, 10).x;
+  EXPECT_LT(centred_left, 300.0f);
+  EXPECT_GE(left, 300.0f);
+  c.set_left_inset(250);  // narrower numbers next frame: the floor stays
+  c.update(&p, nullptr, 0.016f);
+  EXPECT_FLOAT_EQ(render::world_to_pixel(c.view(), 0, 10).x, left);
+  EXPECT_FLOAT_EQ(c.left_inset(), 306.0f);
+}
+
 TEST(ClientAppCamera, ZoomInAndOut) {
   const auto p = plan();
   CameraControl c(800, 400);

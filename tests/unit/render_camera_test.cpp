@@ -38,6 +38,27 @@ TEST(RenderCamera, FitCentresThePlanOnTheTighterAxis) {
   EXPECT_NEAR(world_to_pixel(tall, 40, 15).x, 400, 1e-3);
 }
 
+TEST(RenderCamera, FitBesideAPanelKeepsTheFloorClearOfItWhereThereIsRoom) {
+  // 1280x720: the floor is 883 px wide at the plain fit, with 397 px to spare.
+  const View2D full = fit_view(plaza(), 1280, 720);
+  const View2D side = fit_view_beside(plaza(), 1280, 720, 370);
+  EXPECT_EQ(side.width, 1280);
+  EXPECT_GE(world_to_pixel(side, 0, 15).x, 370.0f);    // the floor starts right of the panel
+  EXPECT_LE(world_to_pixel(side, 40, 15).x, 1280.0f);  // and still ends inside
+  EXPECT_GE(side.px_per_m, 0.85f * full.px_per_m);
+  EXPECT_LE(side.px_per_m, full.px_per_m);
+  // Centred in the strip right of the panel.
+  EXPECT_NEAR(world_to_pixel(side, 0, 15).x - 370, 1280 - world_to_pixel(side, 40, 15).x, 1e-2);
+  // 640x360 with the same panel: the floor would shrink to less than half; it stays fitted to
+  // the whole framebuffer (the panel overlaps it).
+  const View2D small = fit_view_beside(plaza(), 640, 360, 370);
+  const View2D small_full = fit_view(plaza(), 640, 360);
+  EXPECT_FLOAT_EQ(small.px_per_m, small_full.px_per_m);
+  EXPECT_FLOAT_EQ(small.center_x, small_full.center_x);
+  // No panel: the plain fit.
+  EXPECT_FLOAT_EQ(fit_view_beside(plaza(), 1280, 720, 0).center_x, full.center_x);
+}
+
 TEST(RenderCamera, FitOfAnEmptyOrBadPlanIsUsable) {
   FloorPlan empty;
   const View2D v = fit_view(empty, 640, 480);

@@ -34,6 +34,19 @@ View2D fit_view(const FloorPlan& plan, int width, int height, float margin) {
   return view;
 }
 
+View2D fit_view_beside(const FloorPlan& plan, int width, int height, float inset_px, float margin,
+                       float min_ratio) {
+  const View2D full = fit_view(plan, width, height, margin);
+  const int strip = width - static_cast<int>(std::ceil(inset_px));
+  if (!(inset_px > 0) || strip < 1) return full;
+  View2D side = fit_view(plan, strip, height, margin);
+  if (side.px_per_m < min_ratio * full.px_per_m) return full;
+  // The plan's centre goes to the strip's centre, inset/2 right of the framebuffer's.
+  side.width = full.width;
+  side.center_x -= 0.5f * inset_px / side.px_per_m;
+  return side;
+}
+
 void pan_view(View2D& view, float dx_px, float dy_px) {
   // The world follows the cursor: dragging right moves the centre west; pixels grow down and
   // the world grows up, so dragging down moves the centre north.

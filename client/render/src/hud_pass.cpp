@@ -137,6 +137,7 @@ void HudPass::draw(const Frame& frame) {
   const View2D& view = frame.view;
   const Hud& hud = frame.hud;
   const bool zones = frame.plan != nullptr && !frame.plan->zones.empty();
+  panel_right_px_ = 0;
   if (!zones && !hud.visible && hud.overlay.empty()) return;  // nothing to lay out
 
   ImGuiContext* previous = ImGui::GetCurrentContext();
@@ -208,6 +209,7 @@ void HudPass::layout(const Frame& frame) {
     for (std::size_t i = first; i < hud.lines.size(); ++i)
       ImGui::TextDisabled("%s", printable(hud.lines[i]).c_str());
     ImGui::PopFont();
+    panel_right_px_ = ImGui::GetWindowPos().x + ImGui::GetWindowSize().x;
     ImGui::End();
   }
 

@@ -18,6 +18,8 @@ public:
   HudPass(const HudPass&) = delete;
   HudPass& operator=(const HudPass&) = delete;
   void draw(const Frame& frame);
+  // Right edge (framebuffer pixels) of the HUD panel in the last frame drawn; 0: no panel.
+  [[nodiscard]] float panel_right_px() const { return panel_right_px_; }
 
 private:
   void layout(const Frame& frame);  // between NewFrame and Render
@@ -29,6 +31,7 @@ private:
   GLint u_proj_ = -1;
   double last_time_ = 0;
   bool laid_out_ = false;
+  float panel_right_px_ = 0;
 };
 
 }  // namespace throng::render

@@ -40,6 +40,10 @@ Renderer::Renderer(const RendererOptions& options) {
 
 Renderer::~Renderer() = default;
 
+float Renderer::hud_right_px() const {
+  return impl_->hud.panel_right_px();
+}
+
 void Renderer::draw(const Frame& frame) {
   const View2D& view = frame.view;
   if (view.width < 1 || view.height < 1 || !(view.px_per_m > 0) || !std::isfinite(view.px_per_m) ||

@@ -17,6 +17,11 @@ inline constexpr float kMaxPxPerM = 10000.0f;
 // The whole floor plan's bounds in view, centred, with `margin` (fraction of the framebuffer,
 // 0..0.45) on the tighter side. An empty plan gives its centre at 10 px/m.
 View2D fit_view(const FloorPlan& plan, int width, int height, float margin = 0.04f);
+// fit_view into the part of the framebuffer right of `inset_px` (a HUD panel at the left), so
+// the panel covers no floor, when the floor is no smaller there than `min_ratio` of fit_view's
+// scale; fit_view otherwise (the panel overlaps the floor rather than the floor shrinking).
+View2D fit_view_beside(const FloorPlan& plan, int width, int height, float inset_px,
+                       float margin = 0.04f, float min_ratio = 0.85f);
 // A mouse drag by (dx, dy) pixels: the world moves along with the cursor.
 void pan_view(View2D& view, float dx_px, float dy_px);
 // Multiplies the scale by `factor` (> 0; clamped to kMinPxPerM..kMaxPxPerM) keeping the world

@@ -26,6 +26,9 @@ public:
 
   // Draws into the bound framebuffer over 0,0..view.width,view.height (glViewport is set).
   void draw(const Frame& frame);
+  // Right edge (framebuffer pixels) of the HUD panel the last draw showed at the top left;
+  // 0 when it showed none. A camera can keep the floor clear of it (fit_view_beside).
+  [[nodiscard]] float hud_right_px() const;
 
 private:
   struct Impl;
