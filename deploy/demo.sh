@@ -133,3 +133,12 @@ if [[ "${server_status}" -ne 0 || "${bot_status}" -ne 0 || "${client_status}" -n
     "client exit ${client_status}" >&2
   exit 1
 fi
+if [[ -z "${port}" ]]; then
+  echo "demo failed: the server never said which port it listens on (see its log above)" >&2
+  exit 1
+fi
+if [[ "${window}" == "0" && "${seconds}" != "0" && ( ! -s out/demo.mp4 || ! -s out/demo.png ) ]]
+then
+  echo "demo failed: the render client wrote no out/demo.mp4 or out/demo.png" >&2
+  exit 1
+fi

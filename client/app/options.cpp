@@ -76,6 +76,11 @@ void finish_options(Options& o) {
   if (o.display == Display::Window && !o.video.empty()) {
     bad("--video is written by the headless client (--headless)");
   }
+  // H.264 (4:2:0) needs even sizes; so does MPEG-4 in an .mp4.
+  if (!o.video.empty() && (o.width % 2 != 0 || o.height % 2 != 0)) {
+    bad("--video needs an even --width and --height, got " + std::to_string(o.width) + "x" +
+        std::to_string(o.height));
+  }
   if (o.display == Display::Headless && o.seconds <= 0) o.seconds = kDefaultHeadlessSeconds;
   if ((o.png_width > 0 && o.png_width < 16) || (o.png_height > 0 && o.png_height < 16)) {
     bad("--png-width/--png-height: at least 16 pixels");

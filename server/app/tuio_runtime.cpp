@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <utility>
 
 #include <spdlog/spdlog.h>
@@ -14,6 +15,13 @@ namespace throng::app {
 namespace {
 
 using nlohmann::json;
+
+// A JSON number that converts to a finite float (1e300 does not: out of float's range).
+bool finite_float(const json& v) {
+  if (!v.is_number()) return false;
+  const double d = v.get<double>();
+  return std::isfinite(d) && std::fabs(d) <= std::numeric_limits<float>::max();
+}
 
 // One JSON object of the "tuio" section: every key must be known; values range-checked. The
 // first error wins (later reads are skipped), and names the key's path.
@@ -72,8 +80,8 @@ public:
   // [a, b]: two finite numbers.
   void pair(const char* key, float& a, float& b) {
     if (const json* v = find(key)) {
-      if (!v->is_array() || v->size() != 2 || !(*v)[0].is_number() || !(*v)[1].is_number()) {
-        fail(key, "expected [x, y]");
+      if (!v->is_array() || v->size() != 2 || !finite_float((*v)[0]) || !finite_float((*v)[1])) {
+        fail(key, "expected [x, y] (finite numbers)");
       } else {
         a = (*v)[0].get<float>();
         b = (*v)[1].get<float>();
@@ -153,7 +161,7 @@ sim::Status read_tuio_section(const std::string& scene_text, TuioOptions& option
     if (const json* r = o.find("region")) {
       const bool ok =
           r->is_array() && r->size() == 4 &&
-          std::all_of(r->begin(), r->end(), [](const json& x) { return x.is_number(); });
+          std::all_of(r->begin(), r->end(), [](const json& x) { return finite_float(x); });
       tuio::Region region;
       if (ok) {
         region = {(*r)[0].get<float>(), (*r)[1].get<float>(), (*r)[2].get<float>(),

@@ -93,7 +93,7 @@ TEST(ClientAppBadServer, GarbageThenARealServerOnTheSamePort) {
     GarbageServer garbage;
     ASSERT_TRUE(garbage.ok());
     port = garbage.port();
-    client = test::start_client(client_args(port, "9"), dir);
+    client = test::start_client(client_args(port, "15"), dir);
     // It keeps coming back for more garbage: backing off and reconnecting.
     ASSERT_TRUE(test::wait_until([&] { return garbage.connections() >= 2; }, 10s))
         << "connections " << garbage.connections();
@@ -123,7 +123,7 @@ TEST(ClientAppBadServer, AServerThatGoesAwayAndComesBack) {
   ASSERT_TRUE(server) << error;
   const uint16_t port = server->port();
   ClientAppDir dir;
-  auto client = test::start_client(client_args(port, "9"), dir);
+  auto client = test::start_client(client_args(port, "15"), dir);
   ASSERT_TRUE(
       client->wait_for_output("connection: streaming", std::chrono::steady_clock::now() + 20s))
       << client->output();

@@ -8,12 +8,16 @@
 #include <poll.h>
 #include <sys/socket.h>
 
+#include <atomic>
 #include <chrono>
+#include <condition_variable>
 #include <cstdint>
 #include <cstdlib>
 #include <cstring>
+#include <mutex>
 #include <stdexcept>
 #include <string>
+#include <thread>
 #include <variant>
 #include <vector>
 
@@ -110,37 +114,69 @@ private:
 };
 
 // A UDP receiver on 127.0.0.1 (liblo picks the port); reads raw datagrams, decodes with liblo.
+// A thread of its own reads the socket all the time, so a large frame (5,000 agents: ~430 kB
+// in ~110 datagrams) is not lost to a receive buffer the kernel caps (net.core.rmem_max is
+// 208 KiB by default) while the test waits for the sender before it drains.
 class OscReceiver {
 public:
   OscReceiver() : fd_(lo_server_get_socket_fd(decoder_.server())) {
     port_ = lo_server_get_port(decoder_.server());
-    // Room for a whole large frame even when the test reads late.
-    int size = 8 << 20;
+    int size = 8 << 20;  // as much as the kernel allows
     setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &size, sizeof size);
+    reader_ = std::thread([this] { read_loop(); });
   }
+  ~OscReceiver() {
+    stop_ = true;
+    reader_.join();
+  }
+  OscReceiver(const OscReceiver&) = delete;
+  OscReceiver& operator=(const OscReceiver&) = delete;
   [[nodiscard]] int port() const { return port_; }
 
-  // Reads every datagram arriving until `quiet` passes with nothing new or `limit` passes.
+  // Every datagram received so far and arriving until `quiet` passes with nothing new, or
+  // `limit` passes.
   std::vector<OscDatagram> drain(std::chrono::milliseconds quiet,
                                  std::chrono::milliseconds limit = std::chrono::seconds(10)) {
     using Clock = std::chrono::steady_clock;
     std::vector<OscDatagram> out;
     const auto until = Clock::now() + limit;
-    std::vector<uint8_t> buf(65536);
     while (Clock::now() < until) {
-      pollfd p{fd_, POLLIN, 0};
-      if (poll(&p, 1, static_cast<int>(quiet.count())) <= 0) break;
-      const ssize_t n = recv(fd_, buf.data(), buf.size(), 0);
-      if (n < 0) break;
-      out.push_back(decoder_.decode({buf.begin(), buf.begin() + n}));
+      std::vector<std::vector<uint8_t>> got;
+      {
+        std::unique_lock lock(mutex_);
+        arrived_.wait_for(lock, quiet, [&] { return !queue_.empty(); });
+        got.swap(queue_);
+      }
+      if (got.empty()) break;
+      for (auto& bytes : got) out.push_back(decoder_.decode(std::move(bytes)));
     }
     return out;
   }
 
 private:
-  OscDecoder decoder_;
+  void read_loop() {
+    std::vector<uint8_t> buf(65536);
+    while (!stop_) {
+      pollfd p{fd_, POLLIN, 0};
+      if (poll(&p, 1, 20) <= 0) continue;
+      const ssize_t n = recv(fd_, buf.data(), buf.size(), MSG_DONTWAIT);
+      if (n < 0) continue;
+      {
+        const std::lock_guard lock(mutex_);
+        queue_.emplace_back(buf.begin(), buf.begin() + n);
+      }
+      arrived_.notify_one();
+    }
+  }
+
+  OscDecoder decoder_;  // the test's thread only: liblo's parser keeps state
   int fd_ = -1;
   int port_ = 0;
+  std::mutex mutex_;
+  std::condition_variable arrived_;
+  std::vector<std::vector<uint8_t>> queue_;
+  std::atomic<bool> stop_{false};
+  std::thread reader_;  // last: starts once the rest is built
 };
 
 }  // namespace throng::test

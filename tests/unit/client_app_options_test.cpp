@@ -100,6 +100,9 @@ TEST(ClientAppOptions, ImpossibleCombinationsAreBadOptions) {
   EXPECT_EQ(code_of({"--headless", "--fps", "0"}), ExitCode::BadOptions);
   EXPECT_EQ(code_of({"--headless", "--width", "10"}), ExitCode::BadOptions);
   EXPECT_EQ(code_of({"--headless", "--png-width", "8"}), ExitCode::BadOptions);
+  // H.264 needs even sizes: refused up front rather than failing in the encoder.
+  EXPECT_EQ(code_of({"--headless", "--width", "321", "--video", "v.mp4"}), ExitCode::BadOptions);
+  EXPECT_EQ(code_of({"--headless", "--width", "321", "--png", "p.png"}), ExitCode::Ok);
   EXPECT_EQ(code_of({"--headless", "--role", "operator"}), ExitCode::BadOptions);
   EXPECT_EQ(code_of({"--headless", "--frobnicate"}), ExitCode::BadOptions);
   EXPECT_EQ(code_of({"--headless", "--seconds", "3"}), ExitCode::Ok);

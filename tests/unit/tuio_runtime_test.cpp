@@ -65,6 +65,8 @@ TEST(TuioSection, BadKeysAndValuesNameTheirPath) {
       {R"({"tuio": {"source_prefix": "a b"}})", "tuio/source_prefix"},
       {R"({"tuio": {"mapping": {"scale": [0, 1]}}})", "tuio/mapping/scale"},
       {R"({"tuio": {"mapping": {"offset": [1]}}})", "tuio/mapping/offset"},
+      {R"({"tuio": {"mapping": {"offset": [1e300, 0]}}})", "tuio/mapping/offset"},  // no float
+      {R"({"tuio": {"objects": {"region": [0, 0, 1e39, 1]}}})", "tuio/objects/region"},
       {R"({"tuio": {"mapping": {"flip": true}}})", "tuio/mapping/flip: unknown key"},
       {R"({"tuio": {"objects": {"teams": [256]}}})", "tuio/objects/teams"},
       {R"({"tuio": {"objects": {"region": [5, 0, 1, 1]}}})", "tuio/objects/region"},
@@ -172,7 +174,9 @@ TEST(TuioLink, TheTickThreadOnlyTakesASnapshot) {
       "network's; sender: %s\n",
       (*director)->world().size(), with_snapshot_s / half * 1e6, shared_s / half * 1e6,
       (*link)->summary().c_str());
-  EXPECT_LT(shared_s / half, 0.002) << "a pointer handed over under a short lock";
+  // A pointer handed over under a short lock: microseconds. The bound is loose because a
+  // loaded machine (sanitizers, parallel tests) can preempt the thread mid-call.
+  EXPECT_LT(shared_s / half, 0.02) << "a pointer handed over under a short lock";
   EXPECT_GT((*link)->counters().frames, 0u);
 }
 

@@ -20,7 +20,8 @@ struct SnapshotFile {
 
 // Limits a file is checked against when read (a damaged or hostile file is refused before it
 // can ask for absurd memory).
-inline constexpr std::size_t kSnapshotMaxBytes = 512u << 20;  // 512 MiB
+// 1M agents take ~45 MB; parsing holds the whole document in memory (several times the file)
+inline constexpr std::size_t kSnapshotMaxBytes = 64u << 20;   // 64 MiB
 inline constexpr std::size_t kSnapshotMaxAgents = 1'000'000;  // as many as the server allows
 inline constexpr std::size_t kSnapshotMaxWalls = 100'000;
 inline constexpr std::size_t kSnapshotMaxZones = 10'000;
