@@ -14,11 +14,13 @@
 # until Ctrl-C (with --window, until the window is closed). --window is the script's own;
 # every other argument goes to throng-server.
 #
-# The client records 640x360 at 20 fps (THRONG_DEMO_SIZE, THRONG_DEMO_FPS) and draws its last
-# frame again at 1280x720 for the PNG (THRONG_DEMO_PNG_SIZE). On the 2-core machine this was
-# written on, that costs the client about 0.45 of a core (drawing ~17 ms and H.264 encoding
-# ~6 ms a frame) beside the server's ~0.4 and the bots', so the server's ticks stay on time;
-# 960x540 at 20 fps needs ~1.9 cores and made the server late (docs/client.md has the figures).
+# The client records 1280x720 at 20 fps without MSAA (THRONG_DEMO_SIZE, THRONG_DEMO_FPS,
+# THRONG_DEMO_MSAA; discs and text are antialiased in their shaders, and 4x MSAA costs
+# llvmpipe 2-2.5x); the PNG is its last frame (THRONG_DEMO_PNG_SIZE draws it again at another
+# size). On the 2-core machine this was written on, that costs the client about 0.5 of a core
+# (drawing ~10 ms and H.264 encoding ~15 ms a frame) beside the server's ~0.4 and the bots',
+# and the server was late on 21 and 26 ticks of 1,200, as many as without the client
+# (docs/client.md has the figures).
 # The client also runs at the lowest CPU priority (nice 19): when the machine is short of
 # time, its video repeats frames (its length stays real) rather than the server falling behind.
 set -euo pipefail
@@ -40,8 +42,9 @@ server="${build}/server/app/throng-server"
 bots="${build}/client/bots/throng-bots"
 client="${build}/client/app/throng-client"
 seconds="${THRONG_DEMO_SECONDS:-20}"
-size="${THRONG_DEMO_SIZE:-640x360}"
+size="${THRONG_DEMO_SIZE:-1280x720}"
 fps="${THRONG_DEMO_FPS:-20}"
+msaa="${THRONG_DEMO_MSAA:-0}"
 png_size="${THRONG_DEMO_PNG_SIZE:-1280x720}"
 width="${size%x*}"
 height="${size#*x}"
@@ -60,12 +63,16 @@ trap cleanup EXIT
 server_seconds=()
 [[ "${seconds}" != "0" ]] && server_seconds=(--seconds "${seconds}")
 # Any free port (logged by the server), so that a server already on 7777 does not matter.
+# The log exists before the server starts: tee creates it only when it gets round to it, and
+# reading a missing file would end the script here (set -e, pipefail).
+: > "${tmp}/server.log"
 "${server}" --scene content/scenes/plaza.json "${server_seconds[@]}" --port 0 \
   "${server_args[@]}" 2> >(tee "${tmp}/server.log" >&2) &
 server_pid=$!
 port=""
 for _ in $(seq 1 300); do
-  port="$(sed -n 's/.*listening on [0-9.]*:\([0-9]*\) (tcp+udp).*/\1/p' "${tmp}/server.log" | head -1)"
+  port="$(sed -n 's/.*listening on [0-9.]*:\([0-9]*\) (tcp+udp).*/\1/p' "${tmp}/server.log" |
+    head -1 || true)"
   [[ -n "${port}" ]] && break
   kill -0 "${server_pid}" 2>/dev/null || break
   sleep 0.1
@@ -95,6 +102,7 @@ if [[ -n "${port}" ]]; then
     else
       nice -n 19 "${client}" --server "127.0.0.1:${port}" --headless \
         --seconds "${client_seconds}" --width "${width}" --height "${height}" --fps "${fps}" \
+        --msaa "${msaa}" \
         --png out/demo.png --png-width "${png_size%x*}" --png-height "${png_size#*x}" \
         --video out/demo.mp4 2> >(tee "${tmp}/client.log" >&2) \
         || client_status=$?
