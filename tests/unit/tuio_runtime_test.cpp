@@ -4,6 +4,8 @@
 
 #include <chrono>
 #include <cstdio>
+#include <memory>
+#include <optional>
 #include <set>
 #include <string>
 
@@ -80,25 +82,54 @@ TEST(TuioSection, BadKeysAndValuesNameTheirPath) {
   }
 }
 
-TEST(TuioLink, DirectorEventsBecomeShowControlMessages) {
-  auto scene = throng::scene::load_scene_file(std::string(THRONG_SOURCE_DIR) +
-                                              "/content/scenes/corridor.json");
-  ASSERT_TRUE(scene.ok()) << scene.error().message;
-  auto director = throng::game::Director::create(*scene, {1});
-  ASSERT_TRUE(director.ok()) << director.error().message;
+// A director on a shipped scene and a TUIO link sending up to `agents` objects to a liblo
+// receiver on loopback.
+struct LinkUnderTest {
+  std::optional<throng::sim::SceneDesc> scene;
+  std::unique_ptr<throng::game::Director> director;
   throng::test::OscReceiver rx;
-  TuioOptions o;
-  o.destinations = "127.0.0.1:" + std::to_string(rx.port());
-  o.agents = 10;
-  auto link = throng::app::TuioLink::start(*scene, o);
-  ASSERT_TRUE(link.ok()) << link.error().message;
-  ASSERT_NE(link->get(), nullptr);
-  // A frame tick (every second one at 60 Hz) with agents in the world.
-  for (int i = 0;
-       i < 600 && ((*director)->world().size() == 0 || (*director)->wire_tick() % 2 != 0); ++i) {
-    (*director)->tick({}, {});
+  std::unique_ptr<throng::app::TuioLink> link;
+  std::string error;  // why it did not start; empty when it did
+
+  LinkUnderTest(const char* scene_file, uint32_t agents) {
+    auto loaded = throng::scene::load_scene_file(std::string(THRONG_SOURCE_DIR) +
+                                                 "/content/scenes/" + scene_file);
+    if (!loaded.ok()) {
+      error = loaded.error().message;
+      return;
+    }
+    scene = *loaded;
+    auto made = throng::game::Director::create(*scene, {1});
+    if (!made.ok()) {
+      error = made.error().message;
+      return;
+    }
+    director = std::move(*made);
+    TuioOptions o;
+    o.destinations = "127.0.0.1:" + std::to_string(rx.port());
+    o.agents = agents;
+    auto started = throng::app::TuioLink::start(*scene, o);
+    if (!started.ok()) {
+      error = started.error().message;
+      return;
+    }
+    link = std::move(*started);
   }
-  ASSERT_GT((*director)->world().size(), 0u);
+};
+
+TEST(TuioLink, DirectorEventsBecomeShowControlMessages) {
+  LinkUnderTest t("corridor.json", 10);
+  ASSERT_EQ(t.error, "");
+  auto& director = t.director;
+  auto& link = t.link;
+  auto& rx = t.rx;
+  ASSERT_NE(link.get(), nullptr);
+  // A frame tick (every second one at 60 Hz) with agents in the world.
+  for (int i = 0; i < 600 && (director->world().size() == 0 || director->wire_tick() % 2 != 0);
+       ++i) {
+    director->tick({}, {});
+  }
+  ASSERT_GT(director->world().size(), 0u);
   std::vector<throng::protocol::Event> events(5);
   events[0].kind = throng::protocol::EventKind::Score;
   events[0].agent_id = 2;
@@ -111,8 +142,8 @@ TEST(TuioLink, DirectorEventsBecomeShowControlMessages) {
   events[3].agent_id = 78;
   events[4].kind = throng::protocol::EventKind::Notice;  // not show control
   events[4].text = "hello";
-  (*link)->after_tick(**director, events, nullptr);
-  (*link)->flush();
+  link->after_tick(*director, events, nullptr);
+  link->flush();
   std::set<std::string> paths;
   size_t bundles = 0;
   for (const auto& d : rx.drain(200ms)) {
@@ -134,50 +165,44 @@ TEST(TuioLink, DirectorEventsBecomeShowControlMessages) {
   }
   EXPECT_EQ(paths, (std::set<std::string>{"/throng/score", "/throng/mode", "/throng/track/leave"}));
   EXPECT_GE(bundles, 2u) << "a frame: the people's source and the objects'";
-  EXPECT_EQ((*link)->counters().events, 3u);
-  EXPECT_NE((*link)->summary().find("frames 1"), std::string::npos) << (*link)->summary();
+  EXPECT_EQ(link->counters().events, 3u);
+  EXPECT_NE(link->summary().find("frames 1"), std::string::npos) << link->summary();
 }
 
 // What the tick thread pays: a snapshot on frame ticks (when the network took none) and a
 // pointer handed over; the encoding is the sender thread's.
 TEST(TuioLink, TheTickThreadOnlyTakesASnapshot) {
-  auto scene =
-      throng::scene::load_scene_file(std::string(THRONG_SOURCE_DIR) + "/content/scenes/plaza.json");
-  ASSERT_TRUE(scene.ok()) << scene.error().message;
-  auto director = throng::game::Director::create(*scene, {1});
-  ASSERT_TRUE(director.ok()) << director.error().message;
-  throng::test::OscReceiver rx;
-  TuioOptions o;
-  o.destinations = "127.0.0.1:" + std::to_string(rx.port());
-  o.agents = 5000;
-  auto link = throng::app::TuioLink::start(*scene, o);
-  ASSERT_TRUE(link.ok()) << link.error().message;
+  LinkUnderTest t("plaza.json", 5000);
+  ASSERT_EQ(t.error, "");
+  auto& director = t.director;
+  auto& link = t.link;
+  auto& rx = t.rx;
   double with_snapshot_s = 0, shared_s = 0;
   int frames = 0;
   for (int tick = 0; tick < 120; ++tick) {
-    (*director)->tick({}, {});
-    if ((*director)->wire_tick() % 2 != 0) continue;
+    director->tick({}, {});
+    if (director->wire_tick() % 2 != 0) continue;
     const bool shared = (frames % 2) == 1;  // every other frame, as if the network took one
-    throng::protocol::ViewPtr view = shared ? (*director)->snapshot() : nullptr;
+    throng::protocol::ViewPtr view = shared ? director->snapshot() : nullptr;
     const auto start = std::chrono::steady_clock::now();
-    (*link)->after_tick(**director, {}, view);
+    link->after_tick(*director, {}, view);
     const double s =
         std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     (shared ? shared_s : with_snapshot_s) += s;
     ++frames;
     (void)rx.drain(1ms, 5ms);  // keep the socket buffer from overflowing
   }
-  (*link)->flush();
+  link->flush();
   const double half = frames / 2.0;
   std::printf(
       "%zu agents: after_tick %.1f us with its own snapshot, %.1f us with the "
       "network's; sender: %s\n",
-      (*director)->world().size(), with_snapshot_s / half * 1e6, shared_s / half * 1e6,
-      (*link)->summary().c_str());
+      director->world().size(), with_snapshot_s / half * 1e6, shared_s / half * 1e6,
+      link->summary().c_str());
   // A pointer handed over under a short lock: microseconds. The bound is loose because a
   // loaded machine (sanitizers, parallel tests) can preempt the thread mid-call.
   EXPECT_LT(shared_s / half, 0.02) << "a pointer handed over under a short lock";
-  EXPECT_GT((*link)->counters().frames, 0u);
+  EXPECT_GT(link->counters().frames, 0u);
 }
 
 }  // namespace
