@@ -52,4 +52,14 @@ void log_run_summary(const LiveView& live, size_t frames, double seconds,
       s.reconnects, s.snapshots, live.state_changes(), live.agents().size());
 }
 
+std::unique_ptr<render::Window> open_window(const Options& o, const std::string& what) {
+  render::WindowOptions wo;
+  wo.width = o.width;
+  wo.height = o.height;
+  wo.fullscreen = o.fullscreen;
+  wo.msaa_samples = o.msaa;
+  wo.title = "Throng \u2014 " + what;
+  return or_render_error("window", [&] { return std::make_unique<render::Window>(wo); });
+}
+
 }  // namespace throng::client_app

@@ -4,6 +4,7 @@
 // turned into exit codes, and the run's closing log line.
 
 #include <chrono>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -11,6 +12,7 @@
 #include "errors.hpp"
 #include "live_view.hpp"
 #include "throng/render/frame.hpp"
+#include "throng/render/window.hpp"
 
 namespace throng::client_app {
 
@@ -33,6 +35,10 @@ auto or_render_error(const char* what, F&& make) {
     throw AppError(ExitCode::Render, std::string(what) + ": " + e.what());
   }
 }
+
+// The window the options ask for (size, full screen, MSAA), titled "Throng — <what>";
+// RenderError becomes AppError(Render).
+std::unique_ptr<render::Window> open_window(const Options& o, const std::string& what);
 
 // The PNG (rgb: top row first) and the snapshot file; RenderError becomes AppError(Output).
 void write_png_output(const std::string& path, int width, int height,

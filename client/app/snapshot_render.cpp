@@ -61,13 +61,7 @@ void render_snapshot(const Options& o) {
     context->read_rgb(rgb);
     write_png_output(o.png, context->width(), context->height(), rgb);
   } else {
-    render::WindowOptions wo;
-    wo.width = o.width;
-    wo.height = o.height;
-    wo.fullscreen = o.fullscreen;
-    wo.msaa_samples = o.msaa;
-    wo.title = "Throng \u2014 " + o.snapshot;
-    auto window = or_render_error("window", [&] { return std::make_unique<render::Window>(wo); });
+    auto window = open_window(o, o.snapshot);
     auto renderer =
         or_render_error("renderer", [] { return std::make_unique<render::Renderer>(); });
     CameraControl camera(window->framebuffer_width(), window->framebuffer_height());

@@ -24,13 +24,7 @@ constexpr double kMaxWindowFps = 60.0;
 
 void run_window(const Options& o) {
   using Clock = std::chrono::steady_clock;
-  render::WindowOptions wo;
-  wo.width = o.width;
-  wo.height = o.height;
-  wo.fullscreen = o.fullscreen;
-  wo.msaa_samples = o.msaa;
-  wo.title = "Throng \u2014 " + o.server;
-  auto window = or_render_error("window", [&] { return std::make_unique<render::Window>(wo); });
+  auto window = open_window(o, o.server);
   auto renderer = or_render_error("renderer", [] { return std::make_unique<render::Renderer>(); });
   LiveView live(o);
   CameraControl camera(window->framebuffer_width(), window->framebuffer_height());
