@@ -1,6 +1,7 @@
 # Client side: the network library every client uses, the renderer, the render client
-# (throng-client) and the load-test bots.
+# (throng-client), the load-test bots and the browser spectator's embedded page.
 add_subdirectory(net)
 add_subdirectory(render)
 add_subdirectory(app)
 add_subdirectory(bots)
+add_subdirectory(web)

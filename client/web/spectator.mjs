@@ -1,0 +1,1 @@
+// The browser spectator (see docs/spectator.md); filled in next.

@@ -1,0 +1,1 @@
+// Throng protocol decoder (see protocol/SPEC.md); filled in next.
