@@ -1,7 +1,7 @@
 # TUIO 1.1 and show-control OSC out (server/tuio, docs/tuio.md), received and decoded by liblo.
 pkg_check_modules(LIBLO REQUIRED IMPORTED_TARGET liblo)
 throng_test(throng_tuio_unit_tests LABEL unit
-  SOURCES unit/tuio_encoder_test.cpp
+  SOURCES unit/tuio_encoder_test.cpp unit/tuio_input_test.cpp
   LIBS throng::tuio PkgConfig::LIBLO)
 throng_test(throng_tuio_loopback_tests LABEL integration
   SOURCES integration/tuio_loopback_test.cpp
@@ -19,3 +19,13 @@ throng_test(throng_tuio_app_tests LABEL unit
   LIBS throng::tuio throng::director throng::scene throng::net spdlog::spdlog CLI11::CLI11
        nlohmann_json::nlohmann_json PkgConfig::LIBLO)
 target_include_directories(throng_tuio_app_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/app)
+
+# libFuzzer target for the strict OSC reader and the TUIO input decoder (tests/fuzz/smoke.sh).
+if(THRONG_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")
+  add_executable(fuzz_tuio_input fuzz/fuzz_tuio_input.cpp)
+  target_link_libraries(fuzz_tuio_input PRIVATE throng::tuio)
+  target_compile_options(fuzz_tuio_input PRIVATE -fsanitize=fuzzer,address,undefined
+                                                 -fno-omit-frame-pointer)
+  target_link_options(fuzz_tuio_input PRIVATE -fsanitize=fuzzer,address,undefined)
+  add_dependencies(throng_fuzz fuzz_tuio_input)
+endif()
