@@ -15,6 +15,8 @@ packages=(
   libimgui-dev libstb-dev xvfb
   # tests and benchmarks
   libgtest-dev libgmock-dev libbenchmark-dev
+  # browser spectator tests: the JS decoder under Node, the page in headless Chromium
+  nodejs chromium chromium-driver
   # fuzzing (libFuzzer comes with clang's runtime)
   clang libclang-rt-14-dev
 )

@@ -6,6 +6,7 @@ set(THRONG_WEB_ASSETS
   "/|index.html"
   "/spectator.mjs|spectator.mjs"
   "/throng-protocol.mjs|throng-protocol.mjs"
+  "/spectator-session.mjs|spectator-session.mjs"
 )
 set(web_files "")
 foreach(entry IN LISTS THRONG_WEB_ASSETS)

@@ -10,8 +10,8 @@
 // bytes, so a caller can drop the message, count it and carry on.
 //
 // Integers: u8 … u32 are exact Numbers. u64 fields become Numbers too (exact below 2^53, which
-// every counter, time and packet number stays under for centuries); the codec's one product
-// that can exceed 2^53 (derive_velocity, §5.4) falls back to BigInt.
+// every counter, time and packet number stays under for centuries). The codec's integer
+// arithmetic (§5.4) stays below 2^51 (see Motion), so Numbers are exact there too.
 
 export const PROTOCOL_VERSION = 2;
 export const MAX_DATAGRAM_BYTES = 1200;
@@ -510,16 +510,15 @@ function roundDiv(a, b) {
   const m = floorDiv(2 * Math.abs(a) + b, 2 * b);
   return a < 0 ? -m : m;
 }
-function roundDivBig(a, b) {
-  const mag = (2n * (a < 0n ? -a : a) + b) / (2n * b);
-  return a < 0n ? -mag : mag;
-}
 
 const clamp = (v, lo, hi) => (v < lo ? lo : v > hi ? hi : v);
 const GAIN_TICKS = 1024;
 const VELOCITY_FILTER_HZ = 30;
 
 // One snapshot's tick interval: predict_position and derive_velocity for its kept agents.
+// Magnitudes, so that Numbers are exact (< 2^53): predict's n = 2 · v · ticks < 2^49; derive's
+// |m| ≤ 65535 · rate / (2 · ticks) + 1 and A = (30 · min(ticks, 1024))², so |m − v_b| · A ≤
+// 65535² · 450 · 1024 + 32768 · 30720² < 2.1 · 10^15 < 2^51 (rate ≤ 65535).
 export class Motion {
   constructor(ticks, tickRate) {
     this.ticks = ticks;
@@ -540,11 +539,7 @@ export class Motion {
     if (this.ticks === 0 || this.rate === 0) return vBase;
     const d = clamp(displacementCm, -65535, 65535);
     const m = roundDiv(d * this.rate, 2 * this.ticks);
-    const den = this.gainA + this.gainR;
-    const num = (m - vBase) * this.gainA;
-    const step = Math.abs(num) < 2 ** 52
-      ? roundDiv(num, den)
-      : Number(roundDivBig(BigInt(m - vBase) * BigInt(this.gainA), BigInt(den)));
+    const step = roundDiv((m - vBase) * this.gainA, this.gainA + this.gainR);
     return clamp(vBase + step, -32768, 32767);
   }
 }
@@ -911,13 +906,18 @@ export class SnapshotReceiver {
   onDatagram(bytes) {
     const h = parseSnapshotDatagram(bytes, this.sessionId);
     const ph = parsePartHeader(h.part);
-    if ((h.baselineSeq === NO_BASELINE_SEQ) !== (ph.baselineTick === NO_TICK)) {
-      fail('bad_value', 'datagram and part disagree on the baseline');
+    // The part's baseline_tick says whether there is a baseline. 0xFFFF in the datagram means
+    // none, but it is also a sequence number like any other: a server whose seq wrapped codes
+    // against snapshot 65535 and writes 0xFFFF (server/net snapshots.cpp). So a part that names
+    // a baseline tick looks up seq 0xFFFF too; only a full part under a named seq is wrong.
+    const full = ph.baselineTick === NO_TICK;
+    if (full && h.baselineSeq !== NO_BASELINE_SEQ) {
+      fail('bad_value', 'a full part in a datagram that names a baseline');
     }
     let p = this.pending.get(h.seq);
     if (!p) {
       let baseline = null;
-      if (h.baselineSeq !== NO_BASELINE_SEQ) {
+      if (!full) {
         baseline = this.views.get(h.baselineSeq);
         if (!baseline || baseline.tick !== ph.baselineTick) {
           fail('no_baseline', `no snapshot ${h.baselineSeq} at tick ${ph.baselineTick}`);
@@ -941,7 +941,7 @@ export class SnapshotReceiver {
     this.pending.delete(h.seq);
     const view = assemble(p.parts);
     view.seq = h.seq;
-    view.full = h.baselineSeq === NO_BASELINE_SEQ;
+    view.full = full;
     this.views.delete(h.seq);
     this.views.set(h.seq, view);
     while (this.views.size > SnapshotReceiver.KEPT_VIEWS) {

@@ -1,0 +1,28 @@
+# The browser spectator (client/web, docs/spectator.md): the embedded assets (C++), the
+# JavaScript decoder against vectors from the C++ reference (Node), and the page in headless
+# Chromium against a real throng-server (Node + chromedriver over plain WebDriver HTTP).
+
+throng_test(throng_web_assets_tests LABEL unit
+  SOURCES web/web_assets_test.cpp
+  LIBS throng::web_assets)
+
+# Writes the vectors the Node tests read; see web/web_vectors.cpp.
+add_executable(throng-web-vectors web/web_vectors.cpp)
+target_link_libraries(throng-web-vectors PRIVATE throng::protocol nlohmann_json::nlohmann_json)
+throng_target_defaults(throng-web-vectors)
+
+find_program(THRONG_NODE NAMES node nodejs)
+if(NOT THRONG_NODE)
+  message(STATUS "web: node not found; the spectator's JavaScript tests are not registered "
+                 "(deploy/install-deps.sh installs nodejs)")
+  return()
+endif()
+
+set(web_vectors ${CMAKE_CURRENT_BINARY_DIR}/web_vectors.json)
+add_test(NAME WebVectorsWrite COMMAND throng-web-vectors ${web_vectors})
+set_tests_properties(WebVectorsWrite PROPERTIES FIXTURES_SETUP web_vectors LABELS unit)
+add_test(NAME WebProtocolNode
+         COMMAND ${THRONG_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/protocol.test.mjs)
+set_tests_properties(WebProtocolNode PROPERTIES
+  FIXTURES_REQUIRED web_vectors LABELS unit TIMEOUT 120
+  ENVIRONMENT "THRONG_WEB_VECTORS=${web_vectors}")

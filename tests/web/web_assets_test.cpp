@@ -1,0 +1,79 @@
+// The embedded page (throng::web_assets) is exactly client/web's files: every file the page
+// needs is in the table, byte for byte, under the path the page asks for, with a content type
+// a browser accepts for it (module scripts must be served as JavaScript).
+
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <fstream>
+#include <iterator>
+#include <regex>
+#include <set>
+#include <string>
+
+#include "throng/web/assets.hpp"
+
+namespace {
+
+namespace fs = std::filesystem;
+const fs::path kWebDir = fs::path(THRONG_SOURCE_DIR) / "client" / "web";
+
+std::string read_file(const fs::path& p) {
+  std::ifstream f(p, std::ios::binary);
+  return {std::istreambuf_iterator<char>(f), std::istreambuf_iterator<char>()};
+}
+
+const throng::web::Asset* find(std::string_view path) {
+  for (const auto& a : throng::web::assets()) {
+    if (a.path == path) return &a;
+  }
+  return nullptr;
+}
+
+TEST(WebAssets, PathsAreUniqueAndTheIndexIsHtml) {
+  std::set<std::string_view> seen;
+  for (const auto& a : throng::web::assets()) {
+    EXPECT_TRUE(seen.insert(a.path).second) << "twice: " << a.path;
+    EXPECT_TRUE(a.path.starts_with("/")) << a.path;
+  }
+  const auto* index = find("/");
+  ASSERT_NE(index, nullptr);
+  EXPECT_EQ(index->content_type, "text/html; charset=utf-8");
+}
+
+TEST(WebAssets, EveryPageFileIsEmbeddedByteForByte) {
+  size_t files = 0;
+  for (const auto& entry : fs::directory_iterator(kWebDir)) {
+    const std::string name = entry.path().filename().string();
+    const std::string ext = entry.path().extension().string();
+    if (ext != ".html" && ext != ".mjs") continue;
+    ++files;
+    std::string url(1, '/');
+    if (name != "index.html") url.append(name);
+    const auto* a = find(url);
+    ASSERT_NE(a, nullptr) << name << " is not in client/web/CMakeLists.txt's list";
+    EXPECT_EQ(a->body, read_file(entry.path())) << name;
+    if (ext == ".mjs") {
+      EXPECT_EQ(a->content_type, "text/javascript; charset=utf-8") << name;
+    }
+  }
+  EXPECT_EQ(files, throng::web::assets().size()) << "an asset without a file in client/web";
+}
+
+TEST(WebAssets, ThePageLoadsOnlyEmbeddedModules) {
+  // Every module a page file names ("./x.mjs" in an import, "/x.mjs" in a script tag) is served.
+  const std::regex module(R"re(["'](?:\./|/)([A-Za-z0-9_-]+\.mjs)["'])re");
+  size_t refs = 0;
+  for (const auto& a : throng::web::assets()) {
+    const std::string body(a.body);
+    for (std::sregex_iterator it(body.begin(), body.end(), module), end; it != end; ++it) {
+      ++refs;
+      std::string url(1, '/');
+      url.append((*it)[1].str());
+      EXPECT_NE(find(url), nullptr) << a.path << " loads " << url;
+    }
+  }
+  EXPECT_GE(refs, 3u);  // index.html → spectator.mjs → its two modules
+}
+
+}  // namespace
