@@ -1,3 +1,4 @@
+add_subdirectory(paths)
 add_subdirectory(sim)
 add_subdirectory(scene)
 add_subdirectory(fusion)

@@ -44,6 +44,7 @@ if(THRONG_BUILD_TESTS)
   include(e2e.cmake)       # recording format; server/vision processes: replay, remote camera
   include(tuio.cmake)      # TUIO 1.1 and show-control OSC out, received by liblo
   include(web.cmake)       # browser spectator: embedded page, JS decoder (Node), headless Chromium
+  include(deploy.cmake)    # content lookup, install layout, .deb, systemd units, manifests
   # vision: each part of server/vision keeps its tests in tests/vision/*.cmake
   file(GLOB vision_test_parts CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/vision/*.cmake)
   foreach(part ${vision_test_parts})

@@ -1,13 +1,13 @@
 add_executable(throng-server main.cpp metrics_runtime.cpp net_runtime.cpp tuio_runtime.cpp vision_runtime.cpp)
 target_link_libraries(throng-server PRIVATE throng::sim throng::scene throng::net throng::vision throng::ops
                                             throng::director throng::record throng::fusion throng::tuio spdlog::spdlog
-                                            nlohmann_json::nlohmann_json
+                                            throng::paths nlohmann_json::nlohmann_json
                                             CLI11::CLI11)
-target_compile_definitions(throng-server PRIVATE THRONG_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
 throng_target_defaults(throng-server)
 
 # throng-vision: one camera's vision stage as a process of its own (possibly on another host),
 # sending its tracks to a throng-server over the control channel.
 add_executable(throng-vision vision_main.cpp)
-target_link_libraries(throng-vision PRIVATE throng::net throng::vision spdlog::spdlog CLI11::CLI11)
+target_link_libraries(throng-vision PRIVATE throng::net throng::vision throng::paths spdlog::spdlog
+                                            CLI11::CLI11)
 throng_target_defaults(throng-vision)

@@ -53,6 +53,7 @@
 #include "net_runtime.hpp"
 #include "throng/game/director.hpp"
 #include "throng/game/trajectories.hpp"
+#include "throng/paths/content_dir.hpp"
 #include "throng/record/recording.hpp"
 #include "throng/scene/scene_loader.hpp"
 #include "throng/sim/scene.hpp"
@@ -192,31 +193,21 @@ void configure_logging(const std::string& level_name) {
 
 // ---- Scene and world ----------------------------------------------------------------------
 
-// Scripts run the server from anywhere, so the default scene (a path inside the repository)
-// must resolve without a cd; an explicit path that exists from the cwd always wins.
-std::optional<std::filesystem::path> resolve_scene_path(const std::string& requested) {
-  namespace fs = std::filesystem;
-  const fs::path path{requested};
-  std::error_code ec;
-  if (fs::exists(path, ec)) return path;
-  if (path.is_relative()) {
-    const fs::path in_source = fs::path{THRONG_SOURCE_DIR} / path;
-    if (fs::exists(in_source, ec)) return in_source;
-  }
-  return std::nullopt;
-}
-
 struct LoadedScene {
   SceneDesc desc;
   std::string path;
   std::string text;  // the file as read: recordings carry it
 };
 
+// Scripts and services run the server from anywhere, so the default scene (a path inside the
+// repository) must resolve without a cd, installed or not (throng::paths); an explicit path
+// that exists from the cwd always wins.
 std::optional<LoadedScene> load_scene(const std::string& requested) {
-  const auto path = resolve_scene_path(requested);
+  const std::vector<std::filesystem::path> roots = throng::paths::content_roots();
+  const auto path = throng::paths::find_content(requested, roots);
   if (!path) {
-    spdlog::error("scene file not found: {} (looked in the working directory and in {})", requested,
-                  THRONG_SOURCE_DIR);
+    spdlog::error("scene file not found: {} (looked in {})", requested,
+                  throng::paths::describe_search(roots));
     return std::nullopt;
   }
   auto scene = throng::scene::load_scene_file(path->string());

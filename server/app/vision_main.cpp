@@ -30,6 +30,7 @@
 #include <CLI/CLI.hpp>
 
 #include "throng/net/track_sender.hpp"
+#include "throng/paths/content_dir.hpp"
 #include "throng/protocol/control.hpp"
 #include "throng/vision/runner.hpp"
 
@@ -171,7 +172,10 @@ int run(const Options& options) {
   ro.source = options.camera;
   if (!options.camera_file.empty()) ro.camera_file = options.camera_file;
   if (!options.vision_config.empty()) {
-    auto config = throng::vision::load_vision_config(options.vision_config);
+    // "content/vision/default.json" resolves installed too (throng::paths).
+    const auto found = throng::paths::find_content(options.vision_config);
+    auto config = throng::vision::load_vision_config(
+        found.value_or(std::filesystem::path{options.vision_config}));
     if (!config) {
       spdlog::critical("camera {}: {}", options.camera, config.error().message);
       return kExitVisionError;

@@ -6,6 +6,8 @@
 #include <fmt/format.h>
 #include <spdlog/spdlog.h>
 
+#include "throng/paths/content_dir.hpp"
+
 namespace throng::app {
 
 void add_vision_options(CLI::App& app, VisionOptions& options) {
@@ -36,7 +38,10 @@ sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc&
     ro.source = desc.source;
     if (!desc.camera_file.empty()) ro.camera_file = desc.camera_file;
     if (!desc.vision_config.empty()) {
-      auto config = vision::load_vision_config(desc.vision_config);
+      // A shipped configuration named as in the repository resolves installed too.
+      const auto found = paths::find_content(desc.vision_config);
+      auto config =
+          vision::load_vision_config(found.value_or(std::filesystem::path{desc.vision_config}));
       if (!config) {
         return sim::Status::error(sim::ErrorCode::InvalidArgument,
                                   "camera " + desc.source + ": " + config.error().message);

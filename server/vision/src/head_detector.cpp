@@ -11,6 +11,8 @@
 #include <nlohmann/json.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "throng/paths/content_dir.hpp"
+
 namespace throng::vision {
 
 using nlohmann::json;
@@ -228,10 +230,13 @@ Status HeadModel::save(const std::filesystem::path& file) const {
 std::filesystem::path default_head_model_path() {
   namespace fs = std::filesystem;
   const fs::path relative = fs::path("content") / "models" / "head-slbp.json";
-  std::error_code ec;
+  const auto found = throng::paths::find_content(relative);
+  // Not found anywhere: the name the load error will show.
+  if (!found) return relative;
   // Absolute, so that a config written with it (--print-config) reads back from anywhere.
-  if (fs::exists(relative, ec)) return fs::absolute(relative, ec);
-  return fs::path(THRONG_SOURCE_DIR) / relative;
+  std::error_code ec;
+  const fs::path absolute = fs::absolute(*found, ec);
+  return ec ? *found : absolute;
 }
 
 Status validate_head_params(const HeadDetectorParams& p) {

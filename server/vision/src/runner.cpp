@@ -67,6 +67,8 @@ Result<std::unique_ptr<VisionRunner>> VisionRunner::start(RunnerOptions options)
     const auto file =
         options.config.head_model.empty() ? default_head_model_path() : options.config.head_model;
     if (auto model = HeadModel::load(file); !model) return model.error();
+    // Which copy of the shipped model a service uses (installed or the source tree's).
+    spdlog::info("vision: {} head model {}", options.source, file.string());
   }
   std::unique_ptr<VisionRunner> runner(
       new VisionRunner(std::move(options), std::move(calibration), std::move(source)));
