@@ -1,0 +1,260 @@
+// The spectator page in a real browser: headless Chromium, driven by chromedriver over the
+// plain WebDriver HTTP protocol (W3C WebDriver; fetch only, no npm packages), loads the page
+// from a real throng-server on loopback, streams over its /ws, and must show what the server
+// has: the agent counts of /metrics, grey virtual agents at their positions, team rings in the
+// Welcome's team colours, the player's violet leader. Then the server goes away and the page
+// says it is reconnecting. Every wait is bounded.
+//
+// CTest runs it (tests/web.cmake) with THRONG_SERVER_EXE, THRONG_BOTS_EXE, THRONG_CHROMIUM,
+// THRONG_CHROMEDRIVER and THRONG_WEB_SCENE set; without them it skips.
+
+import assert from 'node:assert/strict';
+import { spawn } from 'node:child_process';
+import { createServer } from 'node:net';
+import { test } from 'node:test';
+
+const env = process.env;
+const needed = ['THRONG_SERVER_EXE', 'THRONG_BOTS_EXE', 'THRONG_CHROMIUM', 'THRONG_CHROMEDRIVER',
+  'THRONG_WEB_SCENE'];
+const missing = needed.filter((k) => !env[k]);
+
+const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
+
+// Polls `fn` until it returns a truthy value or `ms` pass; the last value or error explains a
+// timeout.
+async function until(what, ms, fn) {
+  const end = Date.now() + ms;
+  let last;
+  while (Date.now() < end) {
+    try {
+      last = await fn();
+      if (last) return last;
+    } catch (e) {
+      last = e;
+    }
+    await sleep(200);
+  }
+  throw new Error(`timed out after ${ms} ms waiting for ${what}; last: ${
+    last instanceof Error ? last.message : JSON.stringify(last)}`);
+}
+
+// A child process whose output we keep (and can search) and which we end by its pid.
+function start(name, exe, args) {
+  const child = spawn(exe, args, { stdio: ['ignore', 'pipe', 'pipe'] });
+  const p = { name, child, output: '', exited: null };
+  child.stdout.on('data', (d) => { p.output += d; });
+  child.stderr.on('data', (d) => { p.output += d; });
+  child.on('exit', (code, signal) => { p.exited = { code, signal }; });
+  return p;
+}
+
+async function stop(p) {
+  if (!p || p.exited) return;
+  p.child.kill('SIGTERM');
+  try {
+    await until(`${p.name} to exit`, 5000, () => p.exited);
+  } catch {
+    p.child.kill('SIGKILL');
+  }
+}
+
+async function freePort() {
+  return new Promise((resolve, reject) => {
+    const s = createServer();
+    s.once('error', reject);
+    s.listen(0, '127.0.0.1', () => {
+      const { port } = s.address();
+      s.close(() => resolve(port));
+    });
+  });
+}
+
+// W3C WebDriver over HTTP.
+class WebDriver {
+  constructor(port) { this.base = `http://127.0.0.1:${port}`; }
+  async call(method, path, body) {
+    const r = await fetch(this.base + path, {
+      method,
+      headers: { 'content-type': 'application/json' },
+      body: body === undefined ? undefined : JSON.stringify(body),
+    });
+    const j = await r.json();
+    if (!r.ok) throw new Error(`WebDriver ${method} ${path}: ${r.status} ${JSON.stringify(j.value)}`);
+    return j.value;
+  }
+  async newSession(chromium) {
+    const v = await this.call('POST', '/session', {
+      capabilities: {
+        alwaysMatch: {
+          browserName: 'chrome',
+          'goog:chromeOptions': {
+            binary: chromium,
+            // No sandbox: CI runs as root in a container; no GPU: canvas in software.
+            args: ['--headless=new', '--no-sandbox', '--disable-gpu', '--disable-dev-shm-usage',
+              '--window-size=1000,700', '--force-device-scale-factor=1', '--no-first-run'],
+          },
+        },
+      },
+    });
+    this.session = `/session/${v.sessionId}`;
+  }
+  go(url) { return this.call('POST', `${this.session}/url`, { url }); }
+  run(script, ...args) {
+    return this.call('POST', `${this.session}/execute/sync`, { script, args });
+  }
+  close() { return this.session ? this.call('DELETE', this.session) : null; }
+}
+
+// throng_agents{kind="virtual"} 40 → { virtual: 40, … } for one metric family.
+function metricByLabel(text, family, label) {
+  const out = {};
+  const re = new RegExp(`^${family}\\{${label}="([a-z_]+)"\\} ([0-9.e+]+)$`, 'gm');
+  for (const m of text.matchAll(re)) out[m[1]] = Number(m[2]);
+  return out;
+}
+
+// Colour distance: the largest per-channel difference.
+const diff = (a, b) => Math.max(...a.map((v, i) => Math.abs(v - b[i])));
+const rgbOf = (hex) => [1, 3, 5].map((i) => parseInt(hex.slice(i, i + 2), 16));
+
+// Runs in the page: samples the canvas where the frame last drawn put each agent. The centre
+// of a disc is its body colour; a point halfway across the team ring (outside the disc) is the
+// team's colour. Samples another agent could cover are left out.
+const SAMPLE_SCRIPT = `
+  const st = window.throngState;
+  const canvas = document.getElementById('view');
+  const img = canvas.getContext('2d').getImageData(0, 0, canvas.width, canvas.height);
+  const px = (x, y) => {
+    const i = (Math.round(y) * img.width + Math.round(x)) * 4;
+    return [img.data[i], img.data[i + 1], img.data[i + 2]];
+  };
+  const scale = st.toCanvas(0, 0).scale;
+  const r0 = Math.max(0.3 * scale, 2.5), ringW = Math.max(0.35 * r0, 2);
+  const agents = st.drawnAgents().map((a) => ({ ...a, c: st.toCanvas(a.x, a.y) }));
+  const clear = (x, y, self) => agents.every((o) => o === self ||
+    Math.hypot(o.c.x - x, o.c.y - y) > r0 * 1.15 + ringW + 6);
+  const inside = (x, y) => x >= 1 && y >= 1 && x < img.width - 1 && y < img.height - 1;
+  const samples = [];
+  for (const a of agents) {
+    const r = a.flags & 1 ? r0 * 1.15 : r0;
+    const s = { id: a.id, kind: a.kind, team: a.team, flags: a.flags, teamColor: st.teamColor(a.team) };
+    if (inside(a.c.x, a.c.y) && clear(a.c.x, a.c.y, a)) s.centre = px(a.c.x, a.c.y);
+    s.ring = [];
+    for (let k = 0; k < 8; ++k) {
+      const th = (k * Math.PI) / 4, rr = r + ringW / 2;
+      const x = a.c.x + rr * Math.cos(th), y = a.c.y + rr * Math.sin(th);
+      if (inside(x, y) && clear(x, y, a)) s.ring.push(px(x, y));
+    }
+    samples.push(s);
+  }
+  return { width: canvas.width, height: canvas.height, scale, samples };
+`;
+
+test('the spectator page shows the server\'s crowd in headless Chromium', {
+  skip: missing.length ? `not configured: ${missing.join(', ')}` : false,
+  timeout: 150_000,
+}, async (t) => {
+  const procs = [];
+  let wd = null;
+  t.after(async () => {
+    try { await wd?.close(); } catch { /* the browser may be gone already */ }
+    for (const p of procs.reverse()) await stop(p);
+  });
+
+  // The server, with the network and HTTP on free loopback ports.
+  const server = start('throng-server', env.THRONG_SERVER_EXE, ['--scene', env.THRONG_WEB_SCENE,
+    '--port', '0', '--http', '0', '--seconds', '120', '--status-interval', '1']);
+  procs.push(server);
+  const ports = await until('the server\'s ports in its log', 15000, () => {
+    const net = server.output.match(/listening on [^\s]+:(\d+) \(tcp\+udp\)/);
+    const http = server.output.match(/http listening on [^\s]+:(\d+)/);
+    if (server.exited) throw new Error(`throng-server exited: ${server.output}`);
+    return net && http ? { net: Number(net[1]), http: Number(http[1]) } : null;
+  });
+  const origin = `http://127.0.0.1:${ports.http}`;
+  const metrics = async () => (await fetch(`${origin}/metrics`)).text();
+
+  // The page is served (by the embedded assets) before any browser comes.
+  const index = await fetch(`${origin}/`);
+  assert.equal(index.status, 200);
+  assert.match(index.headers.get('content-type'), /text\/html/);
+  const mod = await fetch(`${origin}/throng-protocol.mjs`);
+  assert.equal(mod.status, 200);
+  assert.match(mod.headers.get('content-type'), /javascript/);
+
+  // One player, so there is a team: its leader (remote, violet) and teammates with rings.
+  const bots = start('throng-bots', env.THRONG_BOTS_EXE, ['--server', `127.0.0.1:${ports.net}`,
+    '--players', '1', '--spectators', '0', '--seconds', '110']);
+  procs.push(bots);
+  await until('a team on the server', 20000, async () => {
+    const a = metricByLabel(await metrics(), 'throng_agents', 'kind');
+    return a.remote >= 1 && /teams [1-9]/.test(server.output) ? a : null;
+  });
+
+  const driverPort = await freePort();
+  const driver = start('chromedriver', env.THRONG_CHROMEDRIVER,
+    [`--port=${driverPort}`, '--allowed-ips=127.0.0.1']);
+  procs.push(driver);
+  wd = new WebDriver(driverPort);
+  await until('chromedriver', 15000, async () => (await wd.call('GET', '/status')).ready);
+  await wd.newSession(env.THRONG_CHROMIUM);
+  await wd.go(`${origin}/`);
+
+  // Connected and streaming, and the page's counts are the server's.
+  const state = await until('the page to stream the server\'s agents', 30000, async () => {
+    const s = await wd.run('const s = window.throngState; return s && { connected: s.connected, ' +
+      'connection: s.connection, agents: s.agents, byKind: s.byKind, snapshots: s.snapshots, ' +
+      'drops: s.drops, lastError: s.lastError, mode: s.mode, scene: s.scene };');
+    if (!s?.connected || s.snapshots < 10) return null;
+    const a = metricByLabel(await metrics(), 'throng_agents', 'kind');
+    // Ghosts walk as virtual agents on the server and travel as tracked ones (flag ghost).
+    const same = s.byKind.virtual === a.virtual && s.byKind.remote === a.remote &&
+      s.byKind.tracked === a.tracked + a.ghost;
+    return same ? { ...s, server: a } : null;
+  });
+  assert.equal(state.scene, 'spectator test');
+  assert.equal(state.mode, 'installation', 'the standing ModeChange reached the page');
+  assert.equal(state.byKind.virtual, state.server.virtual);
+  assert.equal(state.byKind.virtual, 40, 'the scene\'s 40 (the team recruits from them)');
+  assert.equal(state.byKind.remote, 1);
+  assert.deepEqual(state.drops, {}, `nothing dropped (${state.lastError})`);
+
+  // The browser counts as a spectator on the server (/metrics mirrors the network's counters
+  // once a second).
+  await until('the browser among the server\'s spectators', 5000, async () => {
+    const clients = metricByLabel(await metrics(), 'throng_clients', 'role');
+    return clients.spectator >= 1 ? clients : null;
+  });
+
+  // Pixels: grey discs, team rings, the violet leader.
+  const grey = rgbOf('#9A9A9A'), violet = rgbOf('#7C5CFF');
+  const shot = await wd.run(SAMPLE_SCRIPT);
+  assert.ok(shot.scale > 20, `the 24 m floor fills the 1000 px window (scale ${shot.scale})`);
+  const virtualCentres = shot.samples.filter((s) => s.kind === 0 && !(s.flags & 2) && s.centre);
+  assert.ok(virtualCentres.length >= 10, `${virtualCentres.length} virtual agents sampled`);
+  const greyOnes = virtualCentres.filter((s) => diff(s.centre, grey) <= 12);
+  assert.ok(greyOnes.length >= 0.9 * virtualCentres.length,
+    `${greyOnes.length} of ${virtualCentres.length} virtual agents grey: ` +
+    JSON.stringify(virtualCentres.slice(0, 5)));
+  const members = shot.samples.filter((s) => s.team !== 0 && s.ring.length > 0);
+  assert.ok(members.length >= 2, `${members.length} team members with a clear ring`);
+  const ringed = members.filter((s) =>
+    s.ring.filter((c) => diff(c, rgbOf(s.teamColor)) <= 16).length >= s.ring.length / 2);
+  assert.ok(ringed.length >= 0.8 * members.length,
+    `${ringed.length} of ${members.length} team rings in their team's colour: ` +
+    JSON.stringify(members.slice(0, 3)));
+  t.diagnostic(`agents ${state.agents} (${JSON.stringify(state.byKind)}), canvas ` +
+    `${shot.width}x${shot.height} at ${shot.scale.toFixed(1)} px/m; grey ${greyOnes.length}/` +
+    `${virtualCentres.length} virtual centres, team colour ${ringed.length}/${members.length} rings`);
+  const leader = shot.samples.find((s) => s.kind === 2);
+  assert.ok(leader, 'the player\'s leader is drawn');
+  if (leader.centre) assert.ok(diff(leader.centre, violet) <= 12, JSON.stringify(leader));
+
+  // The server goes away: the page notices and tries again.
+  await stop(bots);
+  await stop(server);
+  await until('the page to reconnect', 15000, async () => {
+    const c = await wd.run('return window.throngState.connection;');
+    return c === 'reconnecting' ? c : null;
+  });
+});
