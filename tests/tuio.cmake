@@ -12,11 +12,20 @@ throng_test(throng_tuio_server_tests LABEL integration
 target_compile_definitions(throng_tuio_server_tests PRIVATE
   THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>")
 add_dependencies(throng_tuio_server_tests throng-server)
+# --tuio-in: a liblo sender as an external tracker; its cursors in the world, on /metrics.
+throng_test(throng_tuio_input_tests LABEL integration
+  SOURCES integration/tuio_input_cli_test.cpp
+  LIBS PkgConfig::LIBLO)
+target_compile_definitions(throng_tuio_input_tests PRIVATE
+  THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>")
+add_dependencies(throng_tuio_input_tests throng-server)
 # throng-server's own TUIO part (server/app/tuio_runtime.cpp, compiled in): the scene's "tuio"
 # section and the director's events as show control.
 throng_test(throng_tuio_app_tests LABEL unit
   SOURCES unit/tuio_runtime_test.cpp ${PROJECT_SOURCE_DIR}/server/app/tuio_runtime.cpp
-  LIBS throng::tuio throng::director throng::scene throng::net spdlog::spdlog CLI11::CLI11
+          ${PROJECT_SOURCE_DIR}/server/app/tuio_input.cpp
+  LIBS throng::tuio throng::director throng::scene throng::net throng::ops throng::fusion spdlog::spdlog
+       CLI11::CLI11
        nlohmann_json::nlohmann_json PkgConfig::LIBLO)
 target_include_directories(throng_tuio_app_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/app)
 

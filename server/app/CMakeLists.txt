@@ -1,4 +1,5 @@
-add_executable(throng-server main.cpp metrics_runtime.cpp net_runtime.cpp tuio_runtime.cpp vision_runtime.cpp)
+add_executable(throng-server main.cpp metrics_runtime.cpp net_runtime.cpp tuio_input.cpp tuio_runtime.cpp
+                             vision_runtime.cpp)
 target_link_libraries(throng-server PRIVATE throng::sim throng::scene throng::net throng::vision throng::ops
                                             throng::director throng::record throng::fusion throng::tuio spdlog::spdlog
                                             throng::paths nlohmann_json::nlohmann_json

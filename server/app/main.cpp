@@ -59,6 +59,7 @@
 #include "throng/sim/scene.hpp"
 #include "throng/sim/status.hpp"
 #include "throng/sim/world.hpp"
+#include "tuio_input.hpp"
 #include "tuio_runtime.hpp"
 #include "vision_runtime.hpp"
 
@@ -420,6 +421,7 @@ struct Attachments {
   throng::record::Recorder* recorder = nullptr;
   throng::game::TrajectoryWriter* trajectories = nullptr;
   throng::app::TuioLink* tuio = nullptr;
+  throng::app::TuioInput* tuio_in = nullptr;
 };
 
 void deliver(throng::game::Outbox outbox, throng::net::Server& server) {
@@ -436,6 +438,8 @@ void update_metrics(throng::app::ServerMetrics& metrics, const Director& directo
       metrics.update_camera(cam.name, throng::app::camera_figures(cam.stats));
     }
   }
+  if (a.tuio) a.tuio->update_metrics();
+  if (a.tuio_in) a.tuio_in->update_metrics();
   std::vector<std::string> reasons;
   if (director.paused()) reasons.emplace_back("paused by an operator");
   metrics.set_health_reasons(std::move(reasons));
@@ -492,6 +496,7 @@ RunTotals run_loop(Director& director, const Options& options, const Attachments
     throng::fusion::TickTracks tracks;
     if (a.vision) a.vision->collect(tracks);
     if (a.remote) a.remote->collect(tracks, now_s);
+    if (a.tuio_in) a.tuio_in->collect(tracks);  // external trackers' TUIO cursors
     const uint64_t index = director.ticks();
     director.tick(commands, tracks);
     if (a.recorder) {
@@ -667,6 +672,12 @@ int run(const Options& options) {
     return kExitNetError;
   }
 
+  auto tuio_in = throng::app::TuioInput::start(scene->desc, tuio_options.input);
+  if (!tuio_in) {
+    spdlog::error("cannot start tuio input: {}", tuio_in.error().message);
+    return kExitNetError;
+  }
+
   auto vision = throng::app::VisionLink::start(scene->desc, options.vision);
   if (!vision) {
     spdlog::error("cannot start vision: {}", vision.error().message);
@@ -706,6 +717,9 @@ int run(const Options& options) {
   a.recorder = recorder.get();
   a.trajectories = trajectories.get();
   a.tuio = tuio->get();
+  a.tuio_in = tuio_in->get();
+  if (a.tuio) a.tuio->attach_metrics(metrics.registry());
+  if (a.tuio_in) a.tuio_in->attach_metrics(metrics.registry());
   const Clock::time_point start = Clock::now();
   const RunTotals totals = run_loop(**director, options, a);
   const double wall_s = seconds_between(start, Clock::now());
@@ -717,6 +731,7 @@ int run(const Options& options) {
     (*tuio)->flush();
     spdlog::info("tuio: {}", (*tuio)->summary());
   }
+  if (*tuio_in) spdlog::info("tuio-in: {}", (*tuio_in)->summary());
   if (recorder) {
     if (auto st = recorder->finish((*director)->state_hash()); !st.ok()) {
       spdlog::error("{}", st.message);

@@ -1,6 +1,7 @@
 #include "tuio_runtime.hpp"
 
 #include <algorithm>
+#include <chrono>
 #include <cmath>
 #include <limits>
 #include <utility>
@@ -112,8 +113,22 @@ sim::Status read_tuio_section(const std::string& scene_text, TuioOptions& option
   tuio::EncoderConfig& ec = sc.encoder;
   Section root(*it, "tuio",
                {"frame_rate", "alive_interval", "max_datagram_bytes", "source_prefix", "mapping",
-                "objects", "pacing"},
+                "objects", "pacing", "version", "people", "input"},
                st);
+  if (const json* v = root.find("version")) {
+    if (!v->is_number_unsigned() || (v->get<uint64_t>() != 1 && v->get<uint64_t>() != 2)) {
+      root.fail("version", "expected 1 (TUIO 1.1) or 2 (TUIO 2.0)");
+    } else {
+      ec.version = static_cast<int>(v->get<uint64_t>());
+    }
+  }
+  if (const json* v = root.find("people")) {
+    if (!v->is_string() || (*v != "cursors" && *v != "blobs")) {
+      root.fail("people", R"(expected "cursors" (/tuio/2Dcur) or "blobs" (/tuio/2Dblb))");
+    } else {
+      ec.people_as_blobs = *v == "blobs";
+    }
+  }
   root.number("frame_rate", 1.0, 1000.0, options.frame_rate_hz);
   root.number("alive_interval", 0.05, 60.0, ec.alive_interval_s);
   root.integer("max_datagram_bytes", 0, 65507, options.max_datagram_bytes);
@@ -174,6 +189,52 @@ sim::Status read_tuio_section(const std::string& scene_text, TuioOptions& option
       }
     }
   }
+  if (const json* v = root.find("input")) {
+    TuioInputOptions& in = options.input;
+    Section i(*v, root.path("input"),
+              {"listen", "origin", "size", "rotation", "flip_y", "homography", "max_sources",
+               "max_cursors"},
+              st);
+    if (const json* l = i.find("listen")) {
+      if (!l->is_string() || l->get<std::string>().empty()) {
+        i.fail("listen", "expected \"[HOST:]PORT\"");
+      } else if (in.listen.empty()) {  // --tuio-in wins
+        in.listen = l->get<std::string>();
+      }
+    }
+    float ox = 0, oy = 0, sx = 0, sy = 0;
+    if (i.find("origin")) {
+      i.pair("origin", ox, oy);
+      in.origin = std::array<double, 2>{ox, oy};
+    }
+    if (i.find("size")) {
+      i.pair("size", sx, sy);
+      if (st.ok() && (sx == 0.0f || sy == 0.0f)) i.fail("size", "expected two non-zero numbers");
+      in.size = std::array<double, 2>{sx, sy};
+    }
+    i.number("rotation", -360.0, 360.0, in.rotation_deg);
+    i.boolean("flip_y", in.flip_y);
+    if (const json* h = i.find("homography")) {
+      const bool ok =
+          h->is_array() && h->size() == 9 &&
+          std::all_of(h->begin(), h->end(), [](const json& x) { return finite_float(x); });
+      if (!ok) {
+        i.fail("homography", "expected 9 finite numbers (a 3x3 matrix, row by row)");
+      } else if (i.find("origin") || i.find("size") || i.find("rotation") || i.find("flip_y")) {
+        i.fail("homography", "give either a homography or origin/size/rotation/flip_y");
+      } else {
+        std::array<double, 9> m{};
+        for (size_t k = 0; k < 9; ++k) m[k] = (*h)[k].get<double>();
+        if (auto t = tuio::FloorTransform::homography(m); !t) {
+          i.fail("homography", t.error().message);
+        } else {
+          in.homography = m;
+        }
+      }
+    }
+    i.integer("max_sources", 1, 1024, in.max_sources);
+    i.integer("max_cursors", 1, 4096, in.max_cursors);
+  }
   if (const json* v = root.find("pacing")) {
     Section p(*v, root.path("pacing"), {"window", "burst_bytes"}, st);
     p.number("window", 0.0, 1.0, sc.pacing.window_s);
@@ -190,6 +251,16 @@ void add_tuio_options(CLI::App& app, TuioOptions& options) {
                  "Virtual agents sent as /tuio/2Dobj, at most (0: people only)")
       ->check(CLI::Range(size_t{0}, size_t{1000000}))
       ->capture_default_str();
+  app.add_option("--tuio-version", options.version_flag,
+                 "TUIO version to send: 1 (TUIO 1.1, the default) or 2 (TUIO 2.0: /tuio2/frm, "
+                 "ptr, tok, bnd, alv)")
+      ->check(CLI::IsMember({1, 2}));
+  app.add_flag("--tuio-blobs", options.blobs_flag,
+               "TUIO 1.1: people as /tuio/2Dblb (with their size) instead of /tuio/2Dcur");
+  app.add_option("--tuio-in", options.input.listen,
+                 "Accept TUIO 1.1 /tuio/2Dcur from external trackers on this UDP [HOST:]PORT "
+                 "(HOST defaults to 127.0.0.1; 0.0.0.0 for every interface): a frame source "
+                 "for fusion");
 }
 
 sim::Result<std::unique_ptr<TuioLink>> TuioLink::start(const sim::SceneDesc& scene,
@@ -205,17 +276,28 @@ sim::Result<std::unique_ptr<TuioLink>> TuioLink::start(const sim::SceneDesc& sce
   }
   tuio::SenderConfig config = options.sender;
   config.encoder.objects.max_agents = options.agents;
+  if (options.version_flag != 0) config.encoder.version = options.version_flag;
+  if (options.blobs_flag) config.encoder.people_as_blobs = true;
+  config.encoder.person_radius_m = scene.crowd.tracked_radius;
+  config.encoder.agent_radius_m = 0.5f * (scene.crowd.radius_min + scene.crowd.radius_max);
   config.encoder.host.clear();  // each destination's local address
+  // TUIO 2.0 frame times: the frame's time (tick × dt) on the wall clock of now.
+  config.encoder.unix_origin_s =
+      std::chrono::duration<double>(std::chrono::system_clock::now().time_since_epoch()).count();
   auto sender = tuio::Sender::start(net::quantization_for(scene), config, std::move(*destinations));
   if (!sender) return sender.error();
   const double dt = scene.sim.dt;
   const double rate = std::clamp(options.frame_rate_hz, 1.0, 1.0 / dt);
   const auto ticks = static_cast<uint32_t>(std::max(1.0, std::round(1.0 / (dt * rate))));
-  spdlog::info("tuio: sending TUIO 1.1 to {}, {:.0f} frames/s, people as /tuio/2Dcur, {}",
+  const bool v2 = config.encoder.version == 2;
+  spdlog::info("tuio: sending TUIO {} to {}, {:.0f} frames/s, people as {}, {}", v2 ? "2.0" : "1.1",
                fmt::join(described, ", "), 1.0 / (dt * ticks),
-               options.agents > 0
-                   ? "up to " + std::to_string(options.agents) + " virtual agents as /tuio/2Dobj"
-                   : std::string("no virtual agents (--tuio-agents)"));
+               v2                               ? "/tuio2/ptr + /tuio2/bnd"
+               : config.encoder.people_as_blobs ? "/tuio/2Dblb"
+                                                : "/tuio/2Dcur",
+               options.agents > 0 ? "up to " + std::to_string(options.agents) +
+                                        " virtual agents as " + (v2 ? "/tuio2/tok" : "/tuio/2Dobj")
+                                  : std::string("no virtual agents (--tuio-agents)"));
   return std::unique_ptr<TuioLink>(new TuioLink(std::move(*sender), ticks, dt));
 }
 
@@ -266,6 +348,53 @@ void TuioLink::after_tick(game::Director& director, const std::vector<protocol::
   if (tick % ticks_per_frame_ != 0) return;
   if (!view) view = director.snapshot();
   sender_->submit(std::move(view), static_cast<double>(tick) * dt_);
+}
+
+void TuioLink::attach_metrics(ops::Registry& r) {
+  const auto counter = [&](const char* name, const char* help, const ops::Labels& labels = {}) {
+    auto c = r.add_counter(name, help, labels);
+    return c ? *c : nullptr;
+  };
+  const auto gauge = [&](const char* name, const char* help) {
+    auto g = r.add_gauge(name, help);
+    return g ? *g : nullptr;
+  };
+  Metrics& m = metrics_;
+  m.frames = counter("throng_tuio_frames_total", "TUIO output: frames encoded and sent");
+  m.skipped = counter("throng_tuio_frames_skipped_total",
+                      "TUIO output: frames replaced by a newer one before they were sent");
+  m.datagrams = counter("throng_tuio_datagrams_total",
+                        "TUIO output: datagrams sent (TUIO and show events, all destinations)");
+  m.bytes = counter("throng_tuio_bytes_total", "TUIO output: bytes sent (UDP payload)");
+  const char* errors = "TUIO output: datagrams not sent, by reason";
+  m.refused = counter("throng_tuio_send_errors_total", errors, {{"reason", "refused"}});
+  m.dropped = counter("throng_tuio_send_errors_total", errors, {{"reason", "dropped"}});
+  m.failed = counter("throng_tuio_send_errors_total", errors, {{"reason", "failed"}});
+  m.events = counter("throng_tuio_events_total", "Show-control OSC events sent");
+  m.events_dropped =
+      counter("throng_tuio_events_dropped_total", "Show-control OSC events dropped (queue full)");
+  m.sources = gauge("throng_tuio_sources", "TUIO output: sources (the most of any destination)");
+  m.largest = gauge("throng_tuio_largest_datagram_bytes", "TUIO output: largest datagram sent");
+  update_metrics();
+}
+
+void TuioLink::update_metrics() {
+  const tuio::SenderCounters c = sender_->counters();
+  const auto set = [](ops::Counter* counter, uint64_t v) {
+    if (counter != nullptr) counter->set_total(static_cast<double>(v));
+  };
+  const Metrics& m = metrics_;
+  set(m.frames, c.frames);
+  set(m.skipped, c.frames_skipped);
+  set(m.datagrams, c.datagrams);
+  set(m.bytes, c.bytes);
+  set(m.refused, c.refused);
+  set(m.dropped, c.dropped);
+  set(m.failed, c.failed);
+  set(m.events, c.events);
+  set(m.events_dropped, c.events_dropped);
+  if (m.sources != nullptr) m.sources->set(static_cast<double>(c.sources));
+  if (m.largest != nullptr) m.largest->set(static_cast<double>(c.largest_datagram));
 }
 
 std::string TuioLink::summary() const {

@@ -28,10 +28,11 @@ namespace throng::test {
 struct OscMessage {
   std::string path;
   std::string types;  // without the ','
-  std::vector<std::variant<int32_t, float, std::string>> args;
+  std::vector<std::variant<int32_t, float, std::string, uint64_t>> args;  // uint64_t: 't'
   [[nodiscard]] int32_t i(size_t k) const { return std::get<int32_t>(args.at(k)); }
   [[nodiscard]] float f(size_t k) const { return std::get<float>(args.at(k)); }
   [[nodiscard]] const std::string& s(size_t k) const { return std::get<std::string>(args.at(k)); }
+  [[nodiscard]] uint64_t t(size_t k) const { return std::get<uint64_t>(args.at(k)); }
 };
 
 struct OscDatagram {
@@ -95,6 +96,12 @@ private:
         case 's':
           m.args.emplace_back(std::string(reinterpret_cast<const char*>(argv[k])));
           break;
+        case 't': {  // liblo hands a lo_timetag in host order
+          lo_timetag tt{};
+          std::memcpy(&tt, argv[k], sizeof tt);
+          m.args.emplace_back((uint64_t{tt.sec} << 32) | tt.frac);
+          break;
+        }
         default:
           m.args.emplace_back(std::string("<type ") + types[k] + ">");
           break;

@@ -12,12 +12,34 @@ namespace {
 
 constexpr std::string_view kCursorAddress = "/tuio/2Dcur";
 constexpr std::string_view kObjectAddress = "/tuio/2Dobj";
+constexpr std::string_view kBlobAddress = "/tuio/2Dblb";
 static_assert(kCursorAddress.size() == kObjectAddress.size());
+static_assert(kCursorAddress.size() == kBlobAddress.size());
 constexpr size_t kAddressLength = kCursorAddress.size();
 
-// Set message arguments after "set": 2Dcur i f f f f f, 2Dobj i i f f f f f f f f.
+// Set message arguments after "set": 2Dcur i f f f f f, 2Dobj i i f f f f f f f f,
+// 2Dblb i f f f f f f f f f f f (x y a w h f X Y A m r).
 constexpr std::string_view kCursorSetTypes = "sifffff";
 constexpr std::string_view kObjectSetTypes = "siiffffffff";
+constexpr std::string_view kBlobSetTypes = "sifffffffffff";
+
+// TUIO 2.0 (tuio.org/?tuio20): every address is 10 characters.
+constexpr std::string_view kFrameAddress = "/tuio2/frm";
+constexpr std::string_view kPointerAddress = "/tuio2/ptr";
+constexpr std::string_view kTokenAddress = "/tuio2/tok";
+constexpr std::string_view kBoundsAddress = "/tuio2/bnd";
+constexpr std::string_view kAliveAddress = "/tuio2/alv";
+constexpr size_t kAddress2Length = kFrameAddress.size();
+constexpr std::string_view kFrameTypes = "itis";  // f_id, time, dim, source
+// s_id tu_id c_id x y angle shear radius press, then X Y P(ressure speed) m p(ressure accel).
+constexpr std::string_view kPointerTypes = "iiifffffffffff";
+// s_id tu_id c_id x y angle, then X Y A m r.
+constexpr std::string_view kTokenTypes = "iiiffffffff";
+// s_id x y angle width height area, then X Y A m r.
+constexpr std::string_view kBoundsTypes = "ifffffffffff";
+static_assert(kPointerTypes.size() == 14 && kTokenTypes.size() == 11 && kBoundsTypes.size() == 12);
+
+constexpr double kNtpUnixOffsetS = 2208988800.0;  // 1900-01-01 to 1970-01-01
 
 constexpr float kTwoPi = 2.0f * std::numbers::pi_v<float>;
 
@@ -34,6 +56,11 @@ sim::Status validate(const EncoderConfig& c) {
   if (c.max_datagram_bytes < kMinDatagramBytes || c.max_datagram_bytes > 65507) {
     return bad("tuio: max datagram bytes " + std::to_string(c.max_datagram_bytes) +
                " is outside 512 … 65507");
+  }
+  if (c.version != 1 && c.version != 2) return bad("tuio: the version must be 1 or 2");
+  if (!(c.person_radius_m > 0.0f) || !(c.agent_radius_m > 0.0f) || !finite(c.person_radius_m) ||
+      !finite(c.agent_radius_m) || !std::isfinite(c.unix_origin_s)) {
+    return bad("tuio: body radii must be positive and finite");
   }
   if (!(c.alive_interval_s > 0.0) || !std::isfinite(c.alive_interval_s)) {
     return bad("tuio: the alive interval must be a positive number of seconds");
@@ -55,22 +82,45 @@ sim::Status validate(const EncoderConfig& c) {
   return sim::Status::success();
 }
 
-size_t bundle_bytes(Profile profile, size_t source_name_length, size_t alive, size_t sets) {
+size_t bundle_bytes(Profile profile, size_t source_name_length, size_t alive, size_t sets,
+                    int version) {
+  if (version == 2) {
+    const size_t frame = message_size(kAddress2Length, kFrameTypes.size(),
+                                      4 + 8 + 4 + osc_string_size(source_name_length));
+    const size_t alive_msg = message_size(kAddress2Length, alive, 4 * alive);
+    const size_t component =
+        profile == Profile::Object
+            ? message_size(kAddress2Length, kTokenTypes.size(), 4 * kTokenTypes.size())
+            : message_size(kAddress2Length, kPointerTypes.size(), 4 * kPointerTypes.size());
+    const size_t bounds =
+        message_size(kAddress2Length, kBoundsTypes.size(), 4 * kBoundsTypes.size());
+    return kBundleHeaderBytes + kBundleElementSizeBytes * (2 + 2 * sets) + frame + alive_msg +
+           sets * (component + bounds);
+  }
   const size_t source =
       message_size(kAddressLength, 2, osc_string_size(6) + osc_string_size(source_name_length));
   const size_t alive_msg = message_size(kAddressLength, 1 + alive, osc_string_size(5) + 4 * alive);
   const size_t set = profile == Profile::Cursor
                          ? message_size(kAddressLength, kCursorSetTypes.size(), 4 + 4 * 6)
-                         : message_size(kAddressLength, kObjectSetTypes.size(), 4 + 4 * 10);
+                     : profile == Profile::Object
+                         ? message_size(kAddressLength, kObjectSetTypes.size(), 4 + 4 * 10)
+                         : message_size(kAddressLength, kBlobSetTypes.size(), 4 + 4 * 12);
   const size_t fseq = message_size(kAddressLength, 2, osc_string_size(4) + 4);
   return kBundleHeaderBytes + kBundleElementSizeBytes * (3 + sets) + source + alive_msg +
          sets * set + fseq;
 }
 
-size_t source_capacity(Profile profile, size_t source_name_length, size_t max_bytes) {
+size_t source_capacity(Profile profile, size_t source_name_length, size_t max_bytes, int version) {
   size_t n = 0;
-  while (bundle_bytes(profile, source_name_length, n + 1, n + 1) <= max_bytes) ++n;
+  while (bundle_bytes(profile, source_name_length, n + 1, n + 1, version) <= max_bytes) ++n;
   return n;
+}
+
+uint64_t ntp_time_tag(double unix_s) {
+  const double ntp = std::max(0.0, unix_s + kNtpUnixOffsetS);
+  const double seconds = std::floor(ntp);
+  const auto fraction = static_cast<uint64_t>((ntp - seconds) * 4294967296.0);
+  return (static_cast<uint64_t>(seconds) << 32) | std::min<uint64_t>(fraction, 0xffffffffu);
 }
 
 Encoder::Encoder(const protocol::Quantization& q, EncoderConfig config)
@@ -79,7 +129,9 @@ Encoder::Encoder(const protocol::Quantization& q, EncoderConfig config)
   height_m_ = q_.max_y - q_.min_y;
   if (!(width_m_ > 0.0f)) width_m_ = 1.0f;
   if (!(height_m_ > 0.0f)) height_m_ = 1.0f;
-  (void)source_with_room(Profile::Cursor);  // source 0 is always the people's
+  // Source 0 is always the people's.
+  (void)source_with_room(config_.version == 1 && config_.people_as_blobs ? Profile::Blob
+                                                                         : Profile::Cursor);
 }
 
 std::pair<float, float> Encoder::normalise(float x_m, float y_m) const {
@@ -103,9 +155,11 @@ uint32_t Encoder::source_with_room(Profile profile) {
   }
   Source s;
   s.profile = profile;
-  s.name = config_.source_prefix + "-" + std::to_string(sources_.size()) + "@" + config_.host;
-  s.capacity =
-      std::max<size_t>(1, source_capacity(profile, s.name.size(), config_.max_datagram_bytes));
+  // TUIO 2.0 names a source "name:instance@address"; 1.1 has no rule, "name-N@address" reads.
+  s.name = config_.source_prefix + (config_.version == 2 ? ":" : "-") +
+           std::to_string(sources_.size()) + "@" + config_.host;
+  s.capacity = std::max<size_t>(
+      1, source_capacity(profile, s.name.size(), config_.max_datagram_bytes, config_.version));
   s.dirty = true;
   sources_.push_back(std::move(s));
   return static_cast<uint32_t>(sources_.size() - 1);
@@ -154,6 +208,12 @@ Encoder::Values Encoder::values(const protocol::AgentState& a, Track& t, double 
   return v;
 }
 
+std::pair<float, float> Encoder::size_of(float radius_m) const {
+  const Mapping& m = config_.mapping;
+  return {std::fabs(2.0f * radius_m / width_m_ * m.scale_x),
+          std::fabs(2.0f * radius_m / height_m_ * m.scale_y)};
+}
+
 void Encoder::place(const protocol::AgentState& a, Profile profile, int32_t cls, double time_s) {
   const int32_t sid = session_id(a.id);
   auto [it, inserted] = tracks_.try_emplace(a.id);
@@ -178,12 +238,13 @@ void Encoder::place(const protocol::AgentState& a, Profile profile, int32_t cls,
   const bool changed =
       !t.ever_sent || a.x != t.sent.x || a.y != t.sent.y || a.vx != t.sent.vx ||
       a.vy != t.sent.vy ||
-      (profile == Profile::Object && (a.heading != t.sent.heading || cls != t.class_id));
+      ((profile != Profile::Cursor || config_.version == 2) && a.heading != t.sent.heading) ||
+      cls != t.class_id || a.team != t.sent.team;
   // Derivatives need every frame's state, sent or not; the first frame sets them.
   const Values v = values(a, t, time_s);
   if (!changed) return;
   Source& s = sources_[t.source];
-  s.pending.push_back(Pending{sid, cls, v});
+  s.pending.push_back(Pending{sid, cls, a.team, v});
   t.sent = a;
   t.class_id = cls;
   t.ever_sent = true;
@@ -195,11 +256,13 @@ FrameStats Encoder::encode(const protocol::View& view, double time_s,
   for (Source& s : sources_) s.pending.clear();
   FrameStats stats;
   const auto& agents = view.agents;
+  const Profile people =
+      config_.version == 1 && config_.people_as_blobs ? Profile::Blob : Profile::Cursor;
   for (uint32_t i = 0; i < agents.size(); ++i) {
     const protocol::AgentState& a = agents[i];
     if (a.kind == static_cast<uint8_t>(protocol::WireKind::Tracked) ||
         a.kind == static_cast<uint8_t>(protocol::WireKind::Remote)) {
-      place(a, Profile::Cursor, 0, time_s);
+      place(a, people, 0, time_s);
       ++stats.cursors;
     }
   }
@@ -255,8 +318,13 @@ FrameStats Encoder::encode(const protocol::View& view, double time_s,
     if (!s.due) continue;
     out.emplace_back();
     std::vector<uint8_t>& bytes = out.back();
-    bytes.reserve(bundle_bytes(s.profile, s.name.size(), s.alive.size(), s.pending.size()));
-    write_bundle(s, bytes);
+    bytes.reserve(
+        bundle_bytes(s.profile, s.name.size(), s.alive.size(), s.pending.size(), config_.version));
+    if (config_.version == 2) {
+      write_bundle_v2(s, time_s, bytes);
+    } else {
+      write_bundle(s, bytes);
+    }
     s.last_sent_s = time_s;
     s.dirty = false;
     ++stats.datagrams;
@@ -268,7 +336,10 @@ FrameStats Encoder::encode(const protocol::View& view, double time_s,
 }
 
 void Encoder::write_bundle(const Source& s, std::vector<uint8_t>& out) {
-  const std::string_view address = s.profile == Profile::Cursor ? kCursorAddress : kObjectAddress;
+  const std::string_view address = s.profile == Profile::Cursor   ? kCursorAddress
+                                   : s.profile == Profile::Object ? kObjectAddress
+                                                                  : kBlobAddress;
+  const auto [width, height] = size_of(config_.person_radius_m);
   Writer w(out);
   w.begin_bundle();
   w.begin(address, "ss");
@@ -290,6 +361,22 @@ void Encoder::write_bundle(const Source& s, std::vector<uint8_t>& out) {
       w.add_float(v.vx);
       w.add_float(v.vy);
       w.add_float(v.accel);
+    } else if (s.profile == Profile::Blob) {
+      w.begin(address, kBlobSetTypes);
+      w.add_string("set");
+      w.add_int(p.id);
+      w.add_float(v.x);
+      w.add_float(v.y);
+      w.add_float(v.angle);
+      w.add_float(width);
+      w.add_float(height);
+      // TUIO 1.1's f: the blob's area, in the same normalised units (an ellipse).
+      w.add_float(std::numbers::pi_v<float> / 4.0f * width * height);
+      w.add_float(v.vx);
+      w.add_float(v.vy);
+      w.add_float(v.turn_speed);
+      w.add_float(v.accel);
+      w.add_float(v.turn_accel);
     } else {
       w.begin(address, kObjectSetTypes);
       w.add_string("set");
@@ -308,6 +395,78 @@ void Encoder::write_bundle(const Source& s, std::vector<uint8_t>& out) {
   w.begin(address, "si");
   w.add_string("fseq");
   w.add_int(fseq_);
+  w.finish();
+}
+
+void Encoder::write_bundle_v2(const Source& s, double time_s, std::vector<uint8_t>& out) {
+  Writer w(out);
+  w.begin_bundle();
+  w.begin(kFrameAddress, kFrameTypes);
+  w.add_int(fseq_);
+  w.add_time_tag(ntp_time_tag(config_.unix_origin_s + time_s));
+  // dim: the "sensor" in its own units, width << 16 | height: here the floor in centimetres
+  // (the positions' resolution), each clamped to 16 bits.
+  const auto cm = [](float m) {
+    return static_cast<uint32_t>(std::clamp(std::round(m * 100.0f), 1.0f, 65535.0f));
+  };
+  w.add_int(static_cast<int32_t>((cm(width_m_) << 16) | cm(height_m_)));
+  w.add_string(s.name);
+  const bool person = s.profile != Profile::Object;
+  const float radius_m = person ? config_.person_radius_m : config_.agent_radius_m;
+  const auto [width, height] = size_of(radius_m);
+  const float area = std::numbers::pi_v<float> / 4.0f * width * height;
+  for (const Pending& p : s.pending) {
+    const Values& v = p.values;
+    // tu_id: type id in the high 16 bits, user id in the low: kind and team.
+    const int32_t kind = p.class_id % kClassTeamStride;
+    const int32_t tu_id = (kind << 16) | p.team;
+    if (person) {
+      w.begin(kPointerAddress, kPointerTypes);
+      w.add_int(p.id);
+      w.add_int(tu_id);
+      w.add_int(p.class_id);
+      w.add_float(v.x);
+      w.add_float(v.y);
+      w.add_float(v.angle);
+      w.add_float(0.0f);                     // shear
+      w.add_float((width + height) / 4.0f);  // radius
+      w.add_float(1.0f);                     // pressure: standing on the floor
+      w.add_float(v.vx);
+      w.add_float(v.vy);
+      w.add_float(0.0f);  // pressure speed
+      w.add_float(v.accel);
+      w.add_float(0.0f);  // pressure acceleration
+    } else {
+      w.begin(kTokenAddress, kTokenTypes);
+      w.add_int(p.id);
+      w.add_int(tu_id);
+      w.add_int(p.class_id);
+      w.add_float(v.x);
+      w.add_float(v.y);
+      w.add_float(v.angle);
+      w.add_float(v.vx);
+      w.add_float(v.vy);
+      w.add_float(v.turn_speed);
+      w.add_float(v.accel);
+      w.add_float(v.turn_accel);
+    }
+    w.begin(kBoundsAddress, kBoundsTypes);
+    w.add_int(p.id);
+    w.add_float(v.x);
+    w.add_float(v.y);
+    w.add_float(v.angle);
+    w.add_float(width);
+    w.add_float(height);
+    w.add_float(area);
+    w.add_float(v.vx);
+    w.add_float(v.vy);
+    w.add_float(v.turn_speed);
+    w.add_float(v.accel);
+    w.add_float(v.turn_accel);
+  }
+  types_.assign(s.alive.size(), 'i');
+  w.begin(kAliveAddress, types_);
+  for (const int32_t id : s.alive) w.add_int(id);
   w.finish();
 }
 

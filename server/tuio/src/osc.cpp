@@ -39,6 +39,11 @@ void Writer::add_string(std::string_view s) {
   put_string(s);
 }
 
+void Writer::add_time_tag(uint64_t t) {
+  put_u32(static_cast<uint32_t>(t >> 32));
+  put_u32(static_cast<uint32_t>(t));
+}
+
 void Writer::finish() {
   close_element();
 }

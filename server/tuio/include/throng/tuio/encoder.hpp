@@ -1,15 +1,18 @@
 #pragma once
-// TUIO 1.1 encoding (docs/tuio.md): a frame of agents (a protocol::View, the same quantized
+// TUIO encoding (docs/tuio.md): a frame of agents (a protocol::View, the same quantized
 // snapshot the clients get) → OSC bundles as bytes, one datagram per source. Pure: no socket,
 // no clock, no thread; the caller says what time the frame is (the sender, sender.hpp, puts
 // the bytes on the wire).
 //
-//   real people (tracked, ghosts, remote players)  → /tuio/2Dcur
-//   virtual agents (optional, filtered, capped)    → /tuio/2Dobj, class id = team * 16 + kind
+//                                                  TUIO 1.1                TUIO 2.0
+//   real people (tracked, ghosts, remote players)  /tuio/2Dcur (or 2Dblb)  /tuio2/ptr + bnd
+//   virtual agents (optional, filtered, capped)    /tuio/2Dobj             /tuio2/tok + bnd
+//   (object class id = team * 16 + kind; TUIO 2.0's tu_id = kind << 16 | team)
 //
 // Each source is one bundle per frame:
 //
-//   #bundle 1 | source "throng-crowd-N@host" | alive <ids…> | set …  | fseq <frame>
+//   1.1: #bundle 1 | source "throng-crowd-N@host" | alive <ids…> | set …  | fseq <frame>
+//   2.0: #bundle 1 | frm <frame> <time> <dim> "throng-crowd:N@host" | ptr/tok, bnd … | alv <ids…>
 //
 // A source must list every live session id of its own in every bundle, so its size grows with
 // the agents it carries: agents are split over as many sources as it takes for every bundle
@@ -72,6 +75,12 @@ struct ObjectFilter {
 };
 
 struct EncoderConfig {
+  int version = 1;               // 1: TUIO 1.1; 2: TUIO 2.0
+  bool people_as_blobs = false;  // TUIO 1.1: people as /tuio/2Dblb (with a size), not 2Dcur
+  float person_radius_m = 0.3f;  // sizes (2Dblb, 2.0's bnd and ptr radius)
+  float agent_radius_m = 0.3f;
+  // TUIO 2.0's frame time tag: Unix seconds at time_s = 0 (the caller's clock's origin).
+  double unix_origin_s = 0;
   size_t max_datagram_bytes = 4000;  // whole UDP payload; at least kMinDatagramBytes
   std::string host = "localhost";    // the "@address" of source names
   std::string source_prefix = "throng-crowd";
@@ -84,12 +93,20 @@ struct EncoderConfig {
 inline constexpr size_t kMinDatagramBytes = 512;
 sim::Status validate(const EncoderConfig& config);
 
-enum class Profile : uint8_t { Cursor = 0, Object = 1 };  // /tuio/2Dcur, /tuio/2Dobj
+// A source's kind of agent. TUIO 1.1: /tuio/2Dcur, /tuio/2Dobj, /tuio/2Dblb; TUIO 2.0: /tuio2/ptr
+// (Cursor and Blob alike) and /tuio2/tok, each with a /tuio2/bnd.
+enum class Profile : uint8_t { Cursor = 0, Object = 1, Blob = 2 };
 
-// Exact size of one source's bundle with `alive` ids of which `sets` have a set message.
-size_t bundle_bytes(Profile profile, size_t source_name_length, size_t alive, size_t sets);
+// Exact size of one source's bundle with `alive` ids of which `sets` have a set message (1.1)
+// or a ptr/tok + bnd pair (2.0).
+size_t bundle_bytes(Profile profile, size_t source_name_length, size_t alive, size_t sets,
+                    int version = 1);
 // The most agents a source of this name can carry within max_bytes (all of them in set).
-size_t source_capacity(Profile profile, size_t source_name_length, size_t max_bytes);
+size_t source_capacity(Profile profile, size_t source_name_length, size_t max_bytes,
+                       int version = 1);
+
+// TUIO 2.0's frame time tag (NTP: seconds since 1900 in the high 32 bits, fraction below).
+uint64_t ntp_time_tag(double unix_s);
 
 // TUIO session id of an agent: its wire id (unique for the agent's life), in int32 range.
 constexpr int32_t session_id(uint32_t wire_id) {
@@ -131,6 +148,7 @@ private:
   struct Pending {  // a set message of this frame
     int32_t id = 0;
     int32_t class_id = 0;
+    uint8_t team = 0;
     Values values;
   };
   struct Source {
@@ -162,6 +180,9 @@ private:
   [[nodiscard]] bool passes(const protocol::AgentState& a) const;
   Values values(const protocol::AgentState& a, Track& t, double time_s) const;
   void write_bundle(const Source& s, std::vector<uint8_t>& out);
+  void write_bundle_v2(const Source& s, double time_s, std::vector<uint8_t>& out);
+  // Size in the mapped unit square of a body of this radius: width, height (TUIO 2Dblb, bnd).
+  [[nodiscard]] std::pair<float, float> size_of(float radius_m) const;
 
   protocol::Quantization q_;
   EncoderConfig config_;

@@ -1,6 +1,7 @@
 #pragma once
-// A small OSC 1.0 writer: just what TUIO 1.1 and the show-control events need (int32 'i',
-// float32 'f' and string 's' arguments; messages and bundles with the immediate time tag).
+// A small OSC 1.0 writer: just what TUIO 1.1 / 2.0 and the show-control events need (int32
+// 'i', float32 'f', string 's' and, for TUIO 2.0's frame, time tag 't' arguments; messages and
+// bundles with the immediate time tag).
 // Big-endian, every field padded to 4 bytes, strings NUL-terminated then padded (OSC 1.0
 // spec, "OSC-string"). The tests check its bytes against liblo's serialiser and decode every
 // datagram with liblo.
@@ -47,7 +48,8 @@ public:
   void add_int(int32_t v);
   void add_float(float v);
   void add_string(std::string_view s);
-  void finish();  // closes the last message of a bundle (no-op outside one)
+  void add_time_tag(uint64_t t);  // 't': NTP seconds (high 32 bits) and fraction
+  void finish();                  // closes the last message of a bundle (no-op outside one)
 
 private:
   void put_u32(uint32_t v);
