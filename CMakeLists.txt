@@ -35,6 +35,9 @@ add_subdirectory(server)
 add_subdirectory(client)
 add_subdirectory(content)
 
+include(ThrongInstall)    # cmake --install layout, /etc/throng, systemd units (docs/operations.md)
+include(ThrongPackaging)  # cpack -G DEB: throng-server and throng-client packages
+
 if(THRONG_BUILD_TESTS OR THRONG_BUILD_BENCHMARKS)
   enable_testing()
   add_subdirectory(tests)

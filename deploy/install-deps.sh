@@ -17,6 +17,8 @@ packages=(
   libgtest-dev libgmock-dev libbenchmark-dev
   # browser spectator tests: the JS decoder under Node, the page in headless Chromium
   nodejs chromium chromium-driver
+  # packages and deploy tests: dpkg-shlibdeps (cpack's Depends), systemd-analyze (units), PyYAML
+  dpkg-dev systemd python3-yaml
   # fuzzing (libFuzzer comes with clang's runtime)
   clang libclang-rt-14-dev
 )
