@@ -1,7 +1,8 @@
 // The TUIO 1.1 encoder and the OSC writer, decoded by liblo (docs/tuio.md): message layouts,
 // the mapping, filters and class ids, source splitting within the datagram limit (5,000
 // agents), alive/set/fseq consistency over frames of a moving, changing crowd, the 1 Hz alive
-// resend, and the show-control events.
+// resend, and the show-control events. Then people as /tuio/2Dblb, and TUIO 2.0 (frm, ptr/tok
+// + bnd, alv): types, values, exact sizes, frm/alv consistency and splitting of 5,000 agents.
 
 #include <algorithm>
 #include <chrono>
@@ -610,6 +611,218 @@ TEST(TuioDestinations, ParsesHostPortLists) {
   for (const char* bad : {"", "127.0.0.1", "127.0.0.1:", ":3333", "h:0", "h:65536", "h:33a", "a:1,",
                           "::1:3333", "[::1]3333", "h:-1"}) {
     EXPECT_FALSE(tuio::parse_endpoints(bad).ok()) << bad;
+  }
+}
+
+// ---- People as 2Dblb, and TUIO 2.0 ---------------------------------------------------------
+
+TEST(TuioBlobs, PeopleAreBlobsWithTheirSize) {
+  tuio::EncoderConfig c = config();
+  c.people_as_blobs = true;
+  c.person_radius_m = 0.4f;
+  tuio::Encoder enc(scene_q(), c);
+  std::vector<std::vector<uint8_t>> out;
+  // Walking east at 1 m/s from (10, 5); a virtual agent (not a person) stays out of it.
+  enc.encode(make_view({{7, 10.0f, 5.0f, 1.0f, 0.0f, WireKind::Tracked}, {8, 0, 0}}), 0.0, out);
+  ASSERT_EQ(out.size(), 1u);
+  const OscDatagram d = decode_all(out)[0];
+  ASSERT_TRUE(d.decoded);
+  ASSERT_EQ(d.messages.size(), 4u);  // source, alive, set, fseq
+  for (const OscMessage& m : d.messages) EXPECT_EQ(m.path, "/tuio/2Dblb");
+  EXPECT_EQ(d.messages[1].types, "si");
+  const OscMessage& set = d.messages[2];
+  ASSERT_EQ(set.types, "sifffffffffff");  // s_id x y a w h f X Y A m r
+  EXPECT_EQ(set.i(1), 7);
+  EXPECT_NEAR(set.f(2), 0.5f, 1e-4);
+  EXPECT_NEAR(set.f(3), 0.75f, 1e-4);
+  EXPECT_NEAR(set.f(4), 0.0f, 1e-3);               // heading east: angle 0 (clockwise in TUIO)
+  const float w = 0.8f / 40.0f, h = 0.8f / 20.0f;  // the body's diameter over the floor's
+  EXPECT_FLOAT_EQ(set.f(5), w);
+  EXPECT_FLOAT_EQ(set.f(6), h);
+  EXPECT_NEAR(set.f(7), 3.14159265f / 4.0f * w * h, 1e-7);
+  EXPECT_NEAR(set.f(8), 1.0f / 40.0f, 1e-4);
+  EXPECT_EQ(out[0].size(),
+            tuio::bundle_bytes(tuio::Profile::Blob, enc.source_name(0).size(), 1, 1));
+  for (const size_t limit : {tuio::kLoopbackDatagramBytes, tuio::kNetworkDatagramBytes}) {
+    const size_t n = tuio::source_capacity(tuio::Profile::Blob, 24, limit);
+    std::printf("limit %zu bytes: %zu blobs per source (%zu bytes)\n", limit, n,
+                tuio::bundle_bytes(tuio::Profile::Blob, 24, n, n));
+    EXPECT_LE(tuio::bundle_bytes(tuio::Profile::Blob, 24, n, n), limit);
+    EXPECT_GT(tuio::bundle_bytes(tuio::Profile::Blob, 24, n + 1, n + 1), limit);
+  }
+
+  // Turning on the spot is news for a blob (its angle), not for a cursor.
+  out.clear();
+  enc.encode(make_view({{7, 10.0f, 5.0f, 0.0f, 1.0f, WireKind::Tracked}}), 0.1, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(decode_all(out)[0].messages.size(), 4u);
+}
+
+// One TUIO 2.0 bundle, checked for its layout: frm, then (ptr|tok, bnd) pairs, then alv.
+struct Frame2 {
+  int32_t frame = 0;
+  uint64_t time = 0;
+  int32_t dim = 0;
+  std::string source;
+  std::vector<OscMessage> components, bounds;
+  std::vector<int32_t> alive;
+};
+
+Frame2 parse_frame2(const OscDatagram& d) {
+  Frame2 f;
+  EXPECT_TRUE(d.decoded);
+  EXPECT_TRUE(d.bundle);
+  if (d.messages.size() < 2) {
+    ADD_FAILURE() << "a TUIO 2.0 bundle has frm and alv at least";
+    return f;
+  }
+  const OscMessage& frm = d.messages.front();
+  EXPECT_EQ(frm.path, "/tuio2/frm");
+  EXPECT_EQ(frm.types, "itis");
+  if (frm.types != "itis") return f;
+  f.frame = frm.i(0);
+  f.time = frm.t(1);
+  f.dim = frm.i(2);
+  f.source = frm.s(3);
+  const OscMessage& alv = d.messages.back();
+  EXPECT_EQ(alv.path, "/tuio2/alv");
+  EXPECT_EQ(alv.types.find_first_not_of('i'), std::string::npos);
+  for (size_t k = 0; k < alv.args.size(); ++k) f.alive.push_back(alv.i(k));
+  for (size_t k = 1; k + 1 < d.messages.size(); k += 2) {
+    const OscMessage& c = d.messages[k];
+    EXPECT_TRUE(c.path == "/tuio2/ptr" || c.path == "/tuio2/tok") << c.path;
+    EXPECT_EQ(c.types, c.path == "/tuio2/ptr" ? "iiifffffffffff" : "iiiffffffff");
+    if (k + 1 >= d.messages.size() - 1) {
+      ADD_FAILURE() << c.path << " without its bnd";
+      break;
+    }
+    const OscMessage& b = d.messages[k + 1];
+    EXPECT_EQ(b.path, "/tuio2/bnd");
+    EXPECT_EQ(b.types, "ifffffffffff");
+    EXPECT_EQ(b.i(0), c.i(0)) << "bnd follows its component";
+    f.components.push_back(c);
+    f.bounds.push_back(b);
+  }
+  return f;
+}
+
+tuio::EncoderConfig config2(size_t max_agents = 0, size_t limit = 4000) {
+  tuio::EncoderConfig c = config(max_agents, limit);
+  c.version = 2;
+  c.unix_origin_s = 1.7e9;
+  return c;
+}
+
+TEST(Tuio2, PeopleArePointersAgentsTokensEachWithBounds) {
+  tuio::Encoder enc(scene_q(), config2(10));
+  std::vector<std::vector<uint8_t>> out;
+  const View view =
+      make_view({{7, -10.0f, 0.0f, 4.0f, 2.0f, WireKind::Tracked},
+                 {20, 10.0f, 10.0f, 0, 0, WireKind::Virtual, 2, throng::protocol::kFlagLeader},
+                 {21, 20.0f, 10.0f, 0, 0, WireKind::Virtual, 3}});
+  enc.encode(view, 2.5, out);
+  ASSERT_EQ(out.size(), 2u);  // the people's source and one of tokens
+  const auto decoded = decode_all(out);
+  const Frame2 people = parse_frame2(decoded[0]);
+  const Frame2 agents = parse_frame2(decoded[1]);
+  EXPECT_EQ(people.source, "throng-crowd:0@127.0.0.1");  // TUIO 2.0: name:instance@address
+  EXPECT_EQ(agents.source, "throng-crowd:1@127.0.0.1");
+  EXPECT_EQ(people.frame, 1);
+  EXPECT_EQ(agents.frame, 1);  // one frame id for all the frame's bundles
+  EXPECT_EQ(people.time, tuio::ntp_time_tag(1.7e9 + 2.5));
+  EXPECT_EQ(people.time >> 32, static_cast<uint64_t>(1.7e9 + 2.5 + 2208988800.0));  // NTP
+  EXPECT_EQ(people.time & 0xffffffffu, 1u << 31);                                   // 0.5 s
+  EXPECT_EQ(people.dim, (4000 << 16) | 2000);  // 40 × 20 m in centimetres
+  EXPECT_EQ(people.alive, (std::vector<int32_t>{7}));
+  EXPECT_EQ(std::set<int32_t>(agents.alive.begin(), agents.alive.end()),
+            (std::set<int32_t>{20, 21}));
+
+  ASSERT_EQ(people.components.size(), 1u);
+  const OscMessage& ptr = people.components[0];
+  EXPECT_EQ(ptr.path, "/tuio2/ptr");
+  EXPECT_EQ(ptr.i(0), 7);
+  EXPECT_FLOAT_EQ(ptr.f(3), 0.0f);  // x, y: the bottom-left corner, y flipped
+  EXPECT_FLOAT_EQ(ptr.f(4), 1.0f);
+  EXPECT_NEAR(ptr.f(9), 0.1f, 1e-4);    // x velocity: 4 m/s over 40 m
+  EXPECT_NEAR(ptr.f(10), -0.1f, 1e-4);  // y velocity, flipped
+  const OscMessage& bnd = people.bounds[0];
+  EXPECT_FLOAT_EQ(bnd.f(4), 0.6f / 40.0f);  // width: the default 0.3 m radius
+  EXPECT_FLOAT_EQ(bnd.f(5), 0.6f / 20.0f);
+
+  for (const OscMessage& tok : agents.components) {
+    EXPECT_EQ(tok.path, "/tuio2/tok");
+    if (tok.i(0) == 20) {  // a leader (kind 1) of team 2
+      EXPECT_EQ(tok.i(1), (1 << 16) | 2);
+      EXPECT_EQ(tok.i(2), tuio::class_id(2, tuio::ObjectKind::Leader));
+      EXPECT_NEAR(tok.f(3), 0.5f, 1e-4);
+      EXPECT_NEAR(tok.f(4), 0.5f, 1e-4);
+    } else {
+      EXPECT_EQ(tok.i(0), 21);
+      EXPECT_EQ(tok.i(1), 3);  // a follower (kind 0) of team 3
+    }
+  }
+  for (size_t k = 0; k < out.size(); ++k) {
+    const bool tokens = k == 1;
+    const size_t n = tokens ? 2 : 1;
+    EXPECT_EQ(out[k].size(),
+              tuio::bundle_bytes(tokens ? tuio::Profile::Object : tuio::Profile::Cursor,
+                                 enc.source_name(k).size(), n, n, 2));
+  }
+
+  // Nothing moves: nothing to send, until the alive resend a second later (frm and alv only).
+  out.clear();
+  enc.encode(view, 2.6, out);
+  EXPECT_TRUE(out.empty());
+  enc.encode(view, 3.6, out);
+  ASSERT_EQ(out.size(), 2u);
+  const Frame2 resend = parse_frame2(decode_all(out)[0]);
+  EXPECT_EQ(resend.frame, 2);
+  EXPECT_TRUE(resend.components.empty());
+  EXPECT_EQ(resend.alive, (std::vector<int32_t>{7}));
+  EXPECT_EQ(out[0].size(), tuio::bundle_bytes(tuio::Profile::Cursor, 24, 1, 0, 2));
+}
+
+TEST(Tuio2, FiveThousandAgentsSplitWithinTheLimit) {
+  for (const size_t limit : {tuio::kLoopbackDatagramBytes, tuio::kNetworkDatagramBytes}) {
+    std::mt19937 rng(11);
+    std::uniform_real_distribution<float> ux(-10.0f, 30.0f), uy(0.0f, 20.0f), uv(-1.5f, 1.5f);
+    std::vector<Spec> crowd;
+    for (uint32_t i = 1; i <= 5040; ++i) {
+      crowd.push_back({i, ux(rng), uy(rng), uv(rng), uv(rng),
+                       i > 5000 ? WireKind::Tracked : WireKind::Virtual});
+    }
+    tuio::Encoder enc(scene_q(), config2(5000, limit));
+    OscDecoder decoder;
+    size_t largest = 0;
+    for (int frame = 1; frame <= 3; ++frame) {
+      for (Spec& s : crowd) s.x = std::clamp(s.x + s.vx / 30.0f, -10.0f, 30.0f);
+      std::vector<std::vector<uint8_t>> out;
+      enc.encode(make_view(crowd), frame / 30.0, out);
+      std::map<int32_t, std::string> where;  // id → its source
+      std::set<std::string> sources;
+      for (const auto& bytes : out) {
+        EXPECT_LE(bytes.size(), limit);
+        largest = std::max(largest, bytes.size());
+        const Frame2 f = parse_frame2(decoder.decode(bytes));
+        EXPECT_EQ(f.frame, frame);
+        EXPECT_TRUE(sources.insert(f.source).second) << "one bundle per source";
+        const std::set<int32_t> alive(f.alive.begin(), f.alive.end());
+        for (const int32_t id : f.alive) {
+          EXPECT_TRUE(where.emplace(id, f.source).second) << id << " in two sources";
+        }
+        for (const OscMessage& c : f.components) {
+          EXPECT_TRUE(alive.contains(c.i(0))) << "a component of this source is alive in it";
+        }
+      }
+      EXPECT_EQ(where.size(), crowd.size());
+    }
+    const size_t name = enc.source_name(0).size();
+    std::printf(
+        "TUIO 2.0, limit %zu bytes: %zu sources (%zu pointers or %zu tokens per source), "
+        "largest datagram %zu bytes\n",
+        limit, enc.source_count(), tuio::source_capacity(tuio::Profile::Cursor, name, limit, 2),
+        tuio::source_capacity(tuio::Profile::Object, name, limit, 2), largest);
+    EXPECT_GT(largest, limit * 3 / 4) << "sources should be well filled";
   }
 }
 
