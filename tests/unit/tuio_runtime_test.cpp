@@ -82,6 +82,71 @@ TEST(TuioSection, BadKeysAndValuesNameTheirPath) {
   }
 }
 
+TEST(TuioSection, VersionPeopleAndInput) {
+  TuioOptions o;
+  auto st = read_tuio_section(R"({"tuio": {"version": 2, "people": "blobs", "input": {
+      "listen": "0.0.0.0:3333", "origin": [1, 2], "size": [10, -5], "rotation": 90,
+      "flip_y": false, "max_sources": 3, "max_cursors": 40}}})",
+                              o);
+  ASSERT_TRUE(st.ok()) << st.message;
+  EXPECT_EQ(o.sender.encoder.version, 2);
+  EXPECT_TRUE(o.sender.encoder.people_as_blobs);
+  const auto& in = o.input;
+  EXPECT_EQ(in.listen, "0.0.0.0:3333");
+  ASSERT_TRUE(in.origin && in.size);
+  EXPECT_EQ((*in.origin)[1], 2.0);
+  EXPECT_EQ((*in.size)[1], -5.0);  // a negative size mirrors: allowed
+  EXPECT_EQ(in.rotation_deg, 90.0);
+  EXPECT_FALSE(in.flip_y);
+  EXPECT_EQ(in.max_sources, 3u);
+  EXPECT_EQ(in.max_cursors, 40u);
+
+  // --tuio-in (already in the options) wins over the section's listen.
+  TuioOptions flag;
+  flag.input.listen = "127.0.0.1:0";
+  ASSERT_TRUE(read_tuio_section(R"({"tuio": {"input": {"listen": "0.0.0.0:1"}}})", flag).ok());
+  EXPECT_EQ(flag.input.listen, "127.0.0.1:0");
+
+  // A homography, and the transform it gives; the default is the scene bounds, y flipped.
+  TuioOptions h;
+  ASSERT_TRUE(
+      read_tuio_section(R"({"tuio": {"input": {"homography": [2, 0, 1, 0, 3, 1, 0, 0, 1]}}})", h)
+          .ok());
+  throng::sim::SceneDesc scene;
+  scene.bounds = {{-5, 0}, {15, 10}};
+  auto t = throng::app::floor_transform(scene, h.input);
+  ASSERT_TRUE(t.ok());
+  double x = 0, y = 0;
+  ASSERT_TRUE(t->map(0.5, 0.5, x, y));
+  EXPECT_DOUBLE_EQ(x, 2.0);
+  EXPECT_DOUBLE_EQ(y, 2.5);
+  t = throng::app::floor_transform(scene, TuioOptions{}.input);
+  ASSERT_TRUE(t.ok());
+  ASSERT_TRUE(t->map(0.25, 0.0, x, y));
+  EXPECT_DOUBLE_EQ(x, 0.0);
+  EXPECT_DOUBLE_EQ(y, 10.0);
+
+  const std::pair<const char*, const char*> bad[] = {
+      {R"({"tuio": {"version": 3}})", "tuio/version"},
+      {R"({"tuio": {"people": "dots"}})", "tuio/people"},
+      {R"({"tuio": {"input": {"port": 3333}}})", "tuio/input/port: unknown key"},
+      {R"({"tuio": {"input": {"listen": 3333}}})", "tuio/input/listen"},
+      {R"({"tuio": {"input": {"size": [0, 1]}}})", "tuio/input/size"},
+      {R"({"tuio": {"input": {"rotation": 720}}})", "tuio/input/rotation"},
+      {R"({"tuio": {"input": {"homography": [1, 0, 0, 0, 1, 0, 0, 0]}}})", "tuio/input/homography"},
+      {R"({"tuio": {"input": {"homography": [1, 2, 3, 2, 4, 6, 0, 0, 1]}}})", "singular"},
+      {R"({"tuio": {"input": {"homography": [1, 0, 0, 0, 1, 0, 0, 0, 1], "rotation": 5}}})",
+       "either a homography or"},
+      {R"({"tuio": {"input": {"max_cursors": 0}}})", "tuio/input/max_cursors"},
+  };
+  for (const auto& [text, expected] : bad) {
+    TuioOptions b;
+    st = read_tuio_section(text, b);
+    ASSERT_FALSE(st.ok()) << text;
+    EXPECT_NE(st.message.find(expected), std::string::npos) << text << " → " << st.message;
+  }
+}
+
 // A director on a shipped scene and a TUIO link sending up to `agents` objects to a liblo
 // receiver on loopback.
 struct LinkUnderTest {
