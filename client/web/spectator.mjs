@@ -35,7 +35,14 @@ const page = {
   transform: null,
   drawQueued: false,
   totalDrops: {},  // over every connection of this page
+  // Costs, as exponential averages over about 30 snapshots (ms): decoding a whole snapshot
+  // (all its parts) and drawing a frame.
+  decodeMs: 0,
+  drawMs: 0,
+  pendingDecodeMs: 0,  // this snapshot's parts so far
 };
+const AVERAGE = 1 / 30;
+const average = (old, v) => (old === 0 ? v : old + (v - old) * AVERAGE);
 
 // ---- Connection ---------------------------------------------------------------------------
 
@@ -73,7 +80,9 @@ function onMessage(ws, data) {
     return;
   }
   const before = s.dropped;
+  const t0 = performance.now();
   const what = s.handle(new Uint8Array(data));
+  page.pendingDecodeMs += performance.now() - t0;
   if (s.dropped !== before) {
     for (const [k, v] of Object.entries(s.drops)) page.totalDrops[k] = v;
     console.warn('throng: dropped a message:', s.lastError);
@@ -85,6 +94,8 @@ function onMessage(ws, data) {
       showError('');
       break;
     case 'snapshot':
+      page.decodeMs = average(page.decodeMs, page.pendingDecodeMs);
+      page.pendingDecodeMs = 0;
       page.lastSnapshotMs = performance.now();
       queueDraw();
       break;
@@ -312,6 +323,7 @@ function shade(color, f) {
 }
 
 function draw() {
+  const t0 = performance.now();
   resizeCanvas();
   const w = canvas.width, h = canvas.height;
   ctx.fillStyle = COLORS.background;
@@ -323,6 +335,7 @@ function draw() {
   drawPlan(s.welcome.scene, t);
   if (s.view) drawAgents(s, s.view, t);
   page.drawn = s.view;
+  page.drawMs = average(page.drawMs, performance.now() - t0);
 }
 
 // ---- HUD and state ------------------------------------------------------------------------
@@ -349,6 +362,7 @@ function updateHud() {
     const age = snapshotAgeMs();
     lines.push(`snapshot: tick ${s.view?.tick ?? '—'}` +
       (age === null ? '' : `, age ${Math.round(age)} ms`));
+    lines.push(`decode ${page.decodeMs.toFixed(2)} ms, draw ${page.drawMs.toFixed(2)} ms`);
     if (s.dropped) lines.push(`dropped: ${s.dropped}`);
   }
   hud.textContent = lines.join('\n');
@@ -372,6 +386,8 @@ window.throngState = {
   get rejected() { return page.session?.rejected ?? null; },
   get scene() { return page.session?.welcome?.scene.name ?? null; },
   get snapshotAgeMs() { return snapshotAgeMs(); },
+  get decodeMs() { return page.decodeMs; },
+  get drawMs() { return page.drawMs; },
   toCanvas(x, y) {
     const t = page.transform;
     return t ? { x: t.x(x), y: t.y(y), scale: t.scale } : null;

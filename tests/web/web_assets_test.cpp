@@ -4,12 +4,13 @@
 
 #include <gtest/gtest.h>
 
+#include <cctype>
 #include <filesystem>
 #include <fstream>
 #include <iterator>
-#include <regex>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "throng/web/assets.hpp"
 
@@ -60,16 +61,35 @@ TEST(WebAssets, EveryPageFileIsEmbeddedByteForByte) {
   EXPECT_EQ(files, throng::web::assets().size()) << "an asset without a file in client/web";
 }
 
+// The modules a page file names: 'x.mjs' after "./" or "/" inside quotes ("./x.mjs" in an
+// import, "/x.mjs" in a script tag).
+std::vector<std::string> module_refs(std::string_view body) {
+  std::vector<std::string> out;
+  const auto name_char = [](char c) {
+    return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '-' || c == '_';
+  };
+  for (size_t at = body.find(".mjs"); at != std::string_view::npos;
+       at = body.find(".mjs", at + 1)) {
+    const size_t end = at + 4;
+    if (end >= body.size() || (body[end] != '\'' && body[end] != '"')) continue;
+    size_t start = at;
+    while (start > 0 && name_char(body[start - 1])) --start;
+    if (start == at || start == 0 || body[start - 1] != '/') continue;
+    size_t q = start - 1;
+    if (q > 0 && body[q - 1] == '.') --q;
+    if (q == 0 || body[q - 1] != body[end]) continue;
+    out.emplace_back(body.substr(start, end - start));
+  }
+  return out;
+}
+
 TEST(WebAssets, ThePageLoadsOnlyEmbeddedModules) {
-  // Every module a page file names ("./x.mjs" in an import, "/x.mjs" in a script tag) is served.
-  const std::regex module(R"re(["'](?:\./|/)([A-Za-z0-9_-]+\.mjs)["'])re");
   size_t refs = 0;
   for (const auto& a : throng::web::assets()) {
-    const std::string body(a.body);
-    for (std::sregex_iterator it(body.begin(), body.end(), module), end; it != end; ++it) {
+    for (const std::string& name : module_refs(a.body)) {
       ++refs;
       std::string url(1, '/');
-      url.append((*it)[1].str());
+      url.append(name);
       EXPECT_NE(find(url), nullptr) << a.path << " loads " << url;
     }
   }
