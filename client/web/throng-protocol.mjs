@@ -1,7 +1,7 @@
 // Throng wire protocol, version 2, for JavaScript: the control frames (protocol/SPEC.md §3), the
 // Snapshot datagram (§4.6), the whole snapshot codec's decoding side (§5: parts, range coder,
 // adaptive Exp-Golomb, body grammar, kinematics, reassembly) and the WebSocket envelope
-// (SPEC.md "WebSocket transport"). A pure ES module: no dependencies, no DOM, no build step; the
+// (SPEC.md §11). A pure ES module: no dependencies, no DOM, no build step; the
 // browser page and Node's test runner import the same file.
 //
 // Written from SPEC.md and checked against the C++ reference (protocol/src) by vectors that
@@ -62,11 +62,13 @@ export const MessageType = Object.freeze({
   ServerStats: 7, Bye: 8, TrackSet: 9,
 });
 
-// WebSocket envelope: each binary message is one channel byte, then one control frame or one
-// datagram, unchanged.
+// WebSocket envelope (SPEC.md §11.2): each binary message is one channel byte, then one
+// control frame or one datagram, unchanged.
 export const Channel = Object.freeze({ Control: 0x01, Datagram: 0x02 });
-// The largest message either side accepts, the channel byte included.
-export const MAX_WS_MESSAGE_BYTES = 64 * 1024;
+// The largest message the server sends (a Welcome with a large scene: one whole frame) and
+// the largest it accepts from a client (§11.4), the channel byte included.
+export const MAX_SERVER_WS_MESSAGE_BYTES = 1 + 4 + MAX_FRAME_BYTES;
+export const MAX_CLIENT_WS_MESSAGE_BYTES = 64 * 1024;
 
 // A failed check: `reason` is one of DROP_REASONS (or 'bad_channel' for the envelope).
 export class ProtocolError extends Error {
@@ -373,11 +375,13 @@ export function wsControl(frameBytes) {
   return out;
 }
 
-// Splits a binary WebSocket message: { channel: 'control', message } or
+// Splits a binary WebSocket message from the server: { channel: 'control', message } or
 // { channel: 'datagram', bytes } (the datagram unparsed: its reader needs the session).
 export function parseWsMessage(bytes) {
   if (bytes.length === 0) fail('truncated', 'empty WebSocket message');
-  if (bytes.length > MAX_WS_MESSAGE_BYTES) fail('oversized', 'WebSocket message over 64 KiB');
+  if (bytes.length > MAX_SERVER_WS_MESSAGE_BYTES) {
+    fail('oversized', `a WebSocket message of ${bytes.length} bytes`);
+  }
   const body = bytes.subarray(1);
   if (bytes[0] === Channel.Control) return { channel: 'control', message: decodeFrame(body) };
   if (bytes[0] === Channel.Datagram) return { channel: 'datagram', bytes: body };

@@ -136,8 +136,15 @@ test('Hello and Bye encode as the C++ encoder does', () => {
 test('the WebSocket envelope', () => {
   assert.throws(() => P.parseWsMessage(new Uint8Array(0)), (e) => e.reason === 'truncated');
   assert.throws(() => P.parseWsMessage(Uint8Array.of(3, 0, 0)), (e) => e.reason === 'bad_channel');
-  assert.throws(() => P.parseWsMessage(new Uint8Array(P.MAX_WS_MESSAGE_BYTES + 1).fill(1)),
+  assert.throws(() => P.parseWsMessage(new Uint8Array(P.MAX_SERVER_WS_MESSAGE_BYTES + 1).fill(1)),
     (e) => e.reason === 'oversized');
+  // The largest frame the server may send fits one message (SPEC §11.2): a Notice event whose
+  // text pads the frame to the cap is refused for its text, not for its size.
+  const big = new Uint8Array(P.MAX_SERVER_WS_MESSAGE_BYTES);
+  big[0] = P.Channel.Control;
+  new DataView(big.buffer).setUint32(1, P.MAX_FRAME_BYTES, true);
+  big[5] = P.MessageType.Event;
+  assert.throws(() => P.parseWsMessage(big), (e) => e.reason === 'bad_value');
   const frame = P.encodeBye({ text: 'x' });
   // One frame per message: a length prefix that says more or less than the message holds.
   assert.throws(() => P.parseWsMessage(P.wsControl(frame.subarray(0, frame.length - 1))),
@@ -300,4 +307,17 @@ test('events set the mode and the scores; a new round starts them again', () => 
   session.handle(event(P.EventKind.RoundStarted, 0, 2, ''));
   assert.equal(session.scores.size, 0);
   assert.equal(session.dropped, 0);
+});
+
+test('a refusal is kept for the page to show: code, its name and the reason', () => {
+  const reject = V.control.frames.find((f) => f.expect.message?.type === 'reject' &&
+    f.expect.message.code === P.RejectCode.VersionMismatch);
+  const session = new SpectatorSession();
+  assert.equal(session.handle(P.wsControl(bytes(reject.hex))), 'reject');
+  assert.deepEqual(session.rejected, { code: 0, codeName: 'version mismatch',
+    reason: reject.expect.message.reason });
+  const bye = V.control.frames.find((f) => f.expect.message?.type === 'bye' &&
+    f.expect.message.reason === P.ByeReason.SlowReader);
+  assert.equal(session.handle(P.wsControl(bytes(bye.hex))), 'bye');
+  assert.deepEqual(session.bye, { reason: 4, reasonName: 'slow reader', text: 'too slow' });
 });
