@@ -2,8 +2,9 @@
 // plain WebDriver HTTP protocol (W3C WebDriver; fetch only, no npm packages), loads the page
 // from a real throng-server on loopback, streams over its /ws, and must show what the server
 // has: the agent counts of /metrics, grey virtual agents at their positions, team rings in the
-// Welcome's team colours, the player's violet leader. Then the server goes away and the page
-// says it is reconnecting. Every wait is bounded.
+// Welcome's team colours, the player's violet leader. A page beyond the server's room is
+// refused and says why. Then the server goes away and the page says it is reconnecting. Every
+// wait is bounded.
 //
 // CTest runs it (tests/web.cmake) with THRONG_SERVER_EXE, THRONG_BOTS_EXE, THRONG_CHROMIUM,
 // THRONG_CHROMEDRIVER and THRONG_WEB_SCENE set; without them it skips.
@@ -68,7 +69,7 @@ test('the spectator page shows the server\'s crowd in headless Chromium', {
 
   // The server, with the network and HTTP on free loopback ports.
   const { server, ...ports } = await startServer(env.THRONG_SERVER_EXE, ['--scene',
-    env.THRONG_WEB_SCENE, '--seconds', '120', '--status-interval', '1']);
+    env.THRONG_WEB_SCENE, '--seconds', '120', '--status-interval', '1', '--max-clients', '2']);
   procs.push(server);
   const origin = `http://127.0.0.1:${ports.http}`;
   const metrics = async () => (await fetch(`${origin}/metrics`)).text();
@@ -144,6 +145,22 @@ test('the spectator page shows the server\'s crowd in headless Chromium', {
   const leader = shot.samples.find((s) => s.kind === 2);
   assert.ok(leader, 'the player\'s leader is drawn');
   if (leader.centre) assert.ok(diff(leader.centre, violet) <= 12, JSON.stringify(leader));
+
+  // The room holds two clients, the bot (UDP) and this page (WebSocket): a second page is
+  // refused, and says so.
+  const first = await wd.call('GET', `${wd.session}/window`);
+  const tab = await wd.call('POST', `${wd.session}/window/new`, { type: 'tab' });
+  await wd.call('POST', `${wd.session}/window`, { handle: tab.handle });
+  await wd.go(`${origin}/`);
+  const refused = await until('the second page to be refused', 10000, () => wd.run(
+    'const s = window.throngState; return s && s.rejected ? { connection: s.connection, ' +
+    'rejected: s.rejected, shown: document.getElementById("error").textContent } : null;'));
+  assert.equal(refused.connection, 'refused');
+  assert.equal(refused.rejected.codeName, 'server full');
+  assert.match(refused.shown, /^refused \(server full\): ./);
+  await wd.call('DELETE', `${wd.session}/window`);
+  await wd.call('POST', `${wd.session}/window`, { handle: first });
+  assert.equal(await wd.run('return window.throngState.connection;'), 'streaming');
 
   // The server goes away: the page notices and tries again.
   await stop(bots);
