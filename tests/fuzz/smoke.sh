@@ -27,7 +27,7 @@ cmake -S . -B build/fuzz -G Ninja -DCMAKE_BUILD_TYPE=RelWithDebInfo -DCMAKE_CXX_
 cmake --build build/fuzz -j "$(nproc)" --target throng_fuzz
 
 status=0
-for target in fuzz_snapshot fuzz_frames fuzz_packets; do
+for target in fuzz_snapshot fuzz_frames fuzz_packets fuzz_tuio_input; do
   corpus=$(basename "${target#fuzz_}")
   work="${probe}/${target}"
   mkdir -p "${work}/corpus" "${work}/artifacts"

@@ -4,7 +4,9 @@
 // the floor transform, and drops (and counts) every kind of bad bundle whole.
 
 #include <array>
+#include <chrono>
 #include <cmath>
+#include <cstdio>
 #include <cstdlib>
 #include <cstring>
 #include <numbers>
@@ -365,6 +367,27 @@ TEST(TuioInput, BadBundlesAreDroppedWholeAndCounted) {
   EXPECT_FALSE(capped.receive("a:2", cur_bundle({}, 1), 0));
   EXPECT_EQ(capped.receive("a:3", cur_bundle({}, 1), 0), InputDrop::TooManySources);
   EXPECT_EQ(capped.receive("a:1", cur_bundle({}, 2, "other"), 0), InputDrop::TooManySources);
+}
+
+// What a bundle costs the reader thread (docs/tuio.md quotes it): 60 cursors, all moving.
+TEST(TuioInput, DecodingCost) {
+  std::vector<std::vector<uint8_t>> bundles;
+  for (int32_t f = 1; f <= 600; ++f) {
+    std::vector<Cur> cursors;
+    for (int32_t i = 0; i < 60; ++i) {
+      cursors.push_back(
+          {i, 0.01f * static_cast<float>(i) + 0.0001f * static_cast<float>(f), 0.5f, 0.01f, 0.0f});
+    }
+    bundles.push_back(cur_bundle(cursors, f));
+  }
+  tuio::InputDecoder d(scene_input());
+  const auto start = std::chrono::steady_clock::now();
+  for (const auto& b : bundles) ASSERT_FALSE(d.receive("10.0.0.5:4000", b, 0.0));
+  const double s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  std::printf("TUIO input: %zu-byte bundle of 60 cursors decoded in %.1f us\n", bundles[0].size(),
+              s / static_cast<double>(bundles.size()) * 1e6);
+  EXPECT_EQ(d.cursor_count(), 60u);
+  EXPECT_EQ(d.counters().bundles, bundles.size());
 }
 
 }  // namespace
