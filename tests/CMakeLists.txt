@@ -34,6 +34,7 @@ if(THRONG_BUILD_TESTS)
   include(protocol.cmake)  # protocol codec, messages, crypto; fuzz smoke runs
   include(net.cmake)       # server networking, security
   include(ops.cmake)       # metrics registry, HTTP server, /metrics and /health
+  include(ws.cmake)        # WebSocket spectators: the HTTP upgrade route, sessions, limits
   include(fusion.cmake)    # camera tracks -> tracked agents and ghosts, multi-camera fusion
   include(game.cmake)      # teams of leaders, game modes (installation, herding, evacuation)
   include(director.cmake)  # the director: the whole show through Director::tick

@@ -1,8 +1,8 @@
-add_executable(throng-server main.cpp metrics_runtime.cpp net_runtime.cpp tuio_input.cpp tuio_runtime.cpp
-                             vision_runtime.cpp)
+add_executable(throng-server main.cpp metrics_runtime.cpp net_runtime.cpp spectator_runtime.cpp
+                             tuio_input.cpp tuio_runtime.cpp vision_runtime.cpp)
 target_link_libraries(throng-server PRIVATE throng::sim throng::scene throng::net throng::vision throng::ops
                                             throng::director throng::record throng::fusion throng::tuio spdlog::spdlog
-                                            throng::paths nlohmann_json::nlohmann_json
+                                            throng::paths throng::web_assets nlohmann_json::nlohmann_json
                                             CLI11::CLI11)
 throng_target_defaults(throng-server)
 

@@ -51,6 +51,7 @@
 
 #include "metrics_runtime.hpp"
 #include "net_runtime.hpp"
+#include "spectator_runtime.hpp"
 #include "throng/game/director.hpp"
 #include "throng/game/trajectories.hpp"
 #include "throng/paths/content_dir.hpp"
@@ -687,7 +688,11 @@ int run(const Options& options) {
 
   throng::app::ServerMetrics metrics;
   if (options.http.enabled()) {
-    if (auto st = metrics.start_http(options.http); !st.ok()) {
+    // The spectator page and its WebSocket beside /metrics and /health (issue 8).
+    const auto spectator = [&net](throng::ops::HttpServer& http) {
+      return throng::app::add_spectator_routes(http, net ? net->server.get() : nullptr);
+    };
+    if (auto st = metrics.start_http(options.http, spectator); !st.ok()) {
       spdlog::error("cannot start http: {}", st.message);
       return kExitNetError;
     }

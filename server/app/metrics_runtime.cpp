@@ -137,6 +137,11 @@ ServerMetrics::ServerMetrics(MetricsOptions options)
                                    "Outgoing datagrams dropped because the send would block"));
   slow_disconnects_ = must(r.add_counter("throng_slow_disconnects_total",
                                          "Clients disconnected for not reading their TCP queue"));
+  ws_clients_ =
+      must(r.add_gauge("throng_ws_clients", "Spectators on a WebSocket (also in throng_clients)"));
+  ws_bad_messages_ = must(
+      r.add_counter("throng_ws_bad_messages_total",
+                    "WebSocket messages dropped: text, unknown channel, bad frame, too large"));
   encode_seconds_ = must(r.add_counter("throng_snapshot_encode_seconds_total",
                                        "Network-thread time spent encoding snapshots"));
   http_requests_ = must(r.add_counter("throng_http_requests_total", "HTTP requests answered"));
@@ -245,6 +250,8 @@ void ServerMetrics::update_net(const net::Counters& counters) {
   }
   send_drops_->set_total(static_cast<double>(counters.send_drops));
   slow_disconnects_->set_total(static_cast<double>(counters.slow_disconnects));
+  ws_clients_->set(static_cast<double>(counters.ws_clients));
+  ws_bad_messages_->set_total(static_cast<double>(counters.ws_bad_messages));
   encode_seconds_->set_total(counters.encode_ms / 1000.0);
 }
 
@@ -309,21 +316,25 @@ sim::Status ServerMetrics::add_routes(ops::HttpServer& server) {
   });
 }
 
-sim::Status ServerMetrics::start_http(const ops::HttpServerConfig& config) {
+sim::Status ServerMetrics::start_http(const ops::HttpServerConfig& config,
+                                      const RouteAdder& more_routes) {
   if (http_) return sim::Status::error(sim::ErrorCode::InvalidArgument, "http already started");
   auto server = std::make_unique<ops::HttpServer>(config);
   if (auto routed = add_routes(*server); !routed) return routed;
+  if (more_routes) {
+    if (auto routed = more_routes(*server); !routed) return routed;
+  }
   if (auto started = server->start(); !started) return started;
   spdlog::info("http listening on {}:{}", config.bind_address, server->port());
   http_ = std::move(server);
   return sim::Status::success();
 }
 
-sim::Status ServerMetrics::start_http(const HttpOptions& options) {
+sim::Status ServerMetrics::start_http(const HttpOptions& options, const RouteAdder& more_routes) {
   ops::HttpServerConfig config;
   config.bind_address = options.bind;
   config.port = static_cast<uint16_t>(options.port < 0 ? 0 : options.port);
-  return start_http(config);
+  return start_http(config, more_routes);
 }
 
 }  // namespace throng::app

@@ -29,6 +29,7 @@
 #include <atomic>
 #include <chrono>
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -111,9 +112,11 @@ public:
   // routes to the same server). The handlers use this object: stop that server before this
   // object is destroyed.
   sim::Status add_routes(ops::HttpServer& server);
-  // An HTTP server of its own with add_routes(); logs "http listening on ADDR:PORT".
-  sim::Status start_http(const HttpOptions& options);
-  sim::Status start_http(const ops::HttpServerConfig& config);
+  // An HTTP server of its own with add_routes() and then `more_routes` (the spectator's,
+  // spectator_runtime.hpp); logs "http listening on ADDR:PORT".
+  using RouteAdder = std::function<sim::Status(ops::HttpServer&)>;
+  sim::Status start_http(const HttpOptions& options, const RouteAdder& more_routes = {});
+  sim::Status start_http(const ops::HttpServerConfig& config, const RouteAdder& more_routes = {});
   [[nodiscard]] const ops::HttpServer* http() const { return http_.get(); }
 
 private:
@@ -147,6 +150,8 @@ private:
   std::array<ops::Counter*, protocol::kDropCount> drops_{};
   ops::Counter* send_drops_ = nullptr;
   ops::Counter* slow_disconnects_ = nullptr;
+  ops::Gauge* ws_clients_ = nullptr;  // WebSocket spectators (issue 8)
+  ops::Counter* ws_bad_messages_ = nullptr;
   ops::Counter* encode_seconds_ = nullptr;
   // HTTP's own figures, copied from the server's stats at each scrape.
   ops::Counter* http_requests_ = nullptr;

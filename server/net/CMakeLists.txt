@@ -14,6 +14,7 @@ add_library(throng_net
   src/track_sender.cpp
   src/udp.cpp
   src/world_bridge.cpp
+  src/ws_connection.cpp
 )
 add_library(throng::net ALIAS throng_net)
 target_include_directories(throng_net PUBLIC include PRIVATE src)

@@ -12,11 +12,11 @@
 namespace throng::net::detail {
 
 struct AtomicCounters {
-  std::atomic<uint32_t> clients{0}, streaming{0};
+  std::atomic<uint32_t> clients{0}, streaming{0}, ws_clients{0};
   std::array<std::atomic<uint32_t>, 4> clients_by_role{};
   std::atomic<uint64_t> track_sets{0}, track_sets_coalesced{0};
   std::atomic<uint64_t> datagrams_in{0}, datagrams_out{0}, bytes_in{0}, bytes_out{0};
-  std::atomic<uint64_t> send_drops{0}, slow_disconnects{0};
+  std::atomic<uint64_t> send_drops{0}, slow_disconnects{0}, ws_bad_messages{0};
   std::atomic<uint64_t> encodes{0}, encode_cache_hits{0}, full_snapshots{0};
   std::atomic<uint64_t> encode_ns{0}, snapshot_tick_ns{0};
   std::atomic<uint64_t> snapshot_ticks{0}, frames_coalesced{0}, budget_skips{0};
@@ -36,6 +36,8 @@ struct AtomicCounters {
     Counters c;
     c.clients = clients.load(r);
     c.streaming = streaming.load(r);
+    c.ws_clients = ws_clients.load(r);
+    c.ws_bad_messages = ws_bad_messages.load(r);
     for (size_t i = 0; i < clients_by_role.size(); ++i)
       c.clients_by_role[i] = clients_by_role[i].load(r);
     c.track_sets = track_sets.load(r);

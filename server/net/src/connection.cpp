@@ -11,21 +11,28 @@ namespace {
 constexpr size_t kMaxGather = 64;  // frames per write call
 }
 
-Connection::Connection(asio::ip::tcp::socket socket, ConnectionOwner& owner, size_t queue_bytes)
-    : socket_(std::move(socket)), owner_(owner), queue_cap_(queue_bytes), opened_(Clock::now()) {
+Connection::Connection(ConnectionOwner& owner, const asio::ip::tcp::socket& socket)
+    : owner_(owner), opened_(Clock::now()) {
   boost::system::error_code ec;
-  const auto ep = socket_.remote_endpoint(ec);
+  const auto ep = socket.remote_endpoint(ec);
   if (!ec) remote_ = ep.address();
+}
+
+TcpConnection::TcpConnection(asio::ip::tcp::socket socket, ConnectionOwner& owner,
+                             size_t queue_bytes)
+    : Connection(owner, socket), socket_(std::move(socket)), queue_cap_(queue_bytes) {
+  boost::system::error_code ec;
   socket_.set_option(asio::ip::tcp::no_delay(true), ec);  // small frames, sent at once
 }
 
-void Connection::start() {
+void TcpConnection::start() {
   read();
 }
 
-void Connection::read() {
+void TcpConnection::read() {
   socket_.async_read_some(asio::buffer(read_buf_),
-                          [self = shared_from_this()](boost::system::error_code ec, size_t n) {
+                          [self = std::static_pointer_cast<TcpConnection>(shared_from_this())](
+                              boost::system::error_code ec, size_t n) {
                             if (!self->open_) return;
                             if (ec) {  // error or EOF: after a linger, the peer has closed
                               self->close();
@@ -39,7 +46,7 @@ void Connection::read() {
                           });
 }
 
-void Connection::on_read(size_t n) {
+void TcpConnection::on_read(size_t n) {
   parser_.feed(std::span<const uint8_t>(read_buf_.data(), n));
   auto self = shared_from_this();
   while (open_ && !closing_) {
@@ -58,7 +65,7 @@ void Connection::on_read(size_t n) {
   if (open_) read();
 }
 
-bool Connection::send(FramePtr frame) {
+bool TcpConnection::send_frame(FramePtr frame) {
   if (!open_ || closing_ || !frame) return false;
   if (queued_bytes_ + frame->size() > queue_cap_) {
     // The peer is not reading: keeping its frames would only grow memory without bound.
@@ -72,7 +79,7 @@ bool Connection::send(FramePtr frame) {
   return true;
 }
 
-void Connection::write() {
+void TcpConnection::write() {
   if (queue_.empty()) {
     if (closing_) linger();
     return;
@@ -82,7 +89,8 @@ void Connection::write() {
   bufs.reserve(writing_);
   for (size_t i = 0; i < writing_; ++i) bufs.emplace_back(asio::buffer(*queue_[i]));
   asio::async_write(socket_, bufs,
-                    [self = shared_from_this()](boost::system::error_code ec, size_t) {
+                    [self = std::static_pointer_cast<TcpConnection>(shared_from_this())](
+                        boost::system::error_code ec, size_t) {
                       if (!self->open_) return;
                       if (ec) {
                         self->close();
@@ -97,10 +105,9 @@ void Connection::write() {
                     });
 }
 
-void Connection::close_after_flush() {
+void TcpConnection::close_after_flush() {
   if (!open_ || closing_) return;
-  closing_ = true;
-  closing_since_ = Clock::now();
+  begin_closing();
   if (writing_ == 0 && queue_.empty()) linger();
 }
 
@@ -108,13 +115,13 @@ void Connection::close_after_flush() {
 // at once could reset the connection while our last frames (a Reject, a Bye) are still in the
 // peer's receive queue, and it would never read them. The owner closes lingerers after a
 // bound (closing_since()).
-void Connection::linger() {
+void TcpConnection::linger() {
   boost::system::error_code ec;
   socket_.shutdown(asio::ip::tcp::socket::shutdown_send, ec);
   if (ec) close();
 }
 
-void Connection::close() {
+void TcpConnection::close() {
   if (!open_) return;
   open_ = false;
   boost::system::error_code ec;

@@ -9,6 +9,7 @@
 #include "address.hpp"
 #include "server_impl.hpp"
 #include "throng/protocol/version.hpp"
+#include "ws_connection.hpp"
 
 namespace throng::net {
 
@@ -53,6 +54,20 @@ void Server::Impl::on_message(const std::shared_ptr<Connection>& c, protocol::Co
 
 void Server::Impl::on_bad_frame(const std::shared_ptr<Connection>&, Drop reason) {
   drop(reason);
+}
+
+void Server::Impl::on_bad_message(const std::shared_ptr<Connection>&) {
+  detail::AtomicCounters::add(counters.ws_bad_messages);
+}
+
+// The WebSocket's acknowledgement (SPEC.md §11): written means the client will read it, in
+// order, so the snapshot can serve as a baseline as soon as its last part is out.
+void Server::Impl::on_snapshot_written(const std::shared_ptr<Connection>& c, uint16_t seq) {
+  const auto it = sessions.find(c->session);
+  if (it == sessions.end()) return;
+  for (auto& e : it->second->ring) {
+    if (e.seq == seq) e.acked = true;
+  }
 }
 
 void Server::Impl::on_overflow(const std::shared_ptr<Connection>&) {
@@ -107,6 +122,12 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
                " not supported; this server speaks " + std::to_string(protocol::kProtocolVersion));
     return;
   }
+  // The WebSocket is a window for browsers: it streams snapshots, and takes nothing else.
+  if (c->websocket() && hello.role != protocol::Role::Spectator) {
+    drop(Drop::NotAllowed);
+    reject(c, protocol::RejectCode::BadRequest, "the WebSocket carries spectators only");
+    return;
+  }
   if (sessions.size() >= config.max_clients) {
     reject(c, protocol::RejectCode::ServerFull,
            "server full: " + std::to_string(config.max_clients) + " clients");
@@ -147,13 +168,24 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
   w.tick_rate = quant.tick_rate;
   w.snapshot_rate = config.snapshot_rate;
   w.udp_port = bound_port;
-  w.encrypted = config.encrypt;
+  w.encrypted = config.encrypt && !c->websocket();
   w.budget_bps = config.budget_bps;
   w.token_expiry_unix_ms = contents.expiry_unix_ms;
   w.token = tokens->issue(contents);
   w.session_key = tokens->session_key(w.token);
   w.scene = scene;
   s->key = w.session_key;
+
+  if (c->websocket()) {
+    // No UDP handshake: the connection is the stream, and snapshots flow from the next frame.
+    s->transport = detail::Transport::WebSocket;
+    s->ws = std::static_pointer_cast<detail::WsConnection>(c);
+    s->state = detail::UdpState::Streaming;
+    const double rate = config.budget_bps;
+    s->bucket = detail::TokenBucket(rate, rate * detail::kBucketSeconds, Clock::now());
+    counters.streaming.fetch_add(1);
+    counters.ws_clients.fetch_add(1);
+  }
 
   const uint32_t id = s->id;
   c->session = id;

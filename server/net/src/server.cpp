@@ -4,6 +4,8 @@
 
 #include "throng/net/server.hpp"
 
+#include <unistd.h>
+
 #include <algorithm>
 #include <cerrno>
 #include <chrono>
@@ -13,6 +15,8 @@
 #include <boost/asio/socket_base.hpp>
 
 #include "server_impl.hpp"
+#include "throng/net/websocket.hpp"
+#include "ws_connection.hpp"
 
 namespace throng::net {
 
@@ -150,17 +154,32 @@ void Server::Impl::accept() {
       accepting = false;  // e.g. out of file descriptors: housekeeping tries again later
       return;
     }
-    if (connections.size() >= size_t{config.max_clients} + kSpareConnections) {
+    if (!room_for_connection()) {
       boost::system::error_code ignored;
       socket.close(ignored);  // beyond any legitimate load: refuse without a word
     } else {
       auto c =
-          std::make_shared<detail::Connection>(std::move(socket), *this, config.tcp_queue_bytes);
+          std::make_shared<detail::TcpConnection>(std::move(socket), *this, config.tcp_queue_bytes);
       connections.insert(c);
       c->start();
     }
     accept();
   });
+}
+
+bool Server::Impl::room_for_connection() const {
+  return connections.size() < size_t{config.max_clients} + kSpareConnections;
+}
+
+// TCP and WebSocket connections share the spare room for not-yet-Hello'd sockets, as their
+// sessions share max_clients.
+void Server::Impl::on_websocket(tcp::socket socket,
+                                boost::beast::http::request<boost::beast::http::empty_body> req) {
+  if (stopping || !room_for_connection()) return;  // the socket closes as it goes
+  auto c = std::make_shared<detail::WsConnection>(std::move(socket), std::move(req), *this,
+                                                  config.tcp_queue_bytes);
+  connections.insert(c);
+  c->start();
 }
 
 void Server::Impl::housekeeping() {
@@ -186,6 +205,8 @@ void Server::Impl::housekeeping() {
       // A vision process only talks TCP: it has no handshake to finish and no UDP to time
       // out; its session lasts as long as its connection.
       if (s->role == protocol::Role::Vision) continue;
+      // Nor does a WebSocket: it streams from its Welcome, and lasts as its connection does.
+      if (s->transport == detail::Transport::WebSocket) continue;
       if (s->state != detail::UdpState::Streaming) {
         if (detail::seconds_between(s->welcomed, now) > config.handshake_timeout_s) {
           timed_out_handshake.push_back(id);
@@ -250,7 +271,7 @@ void Server::Impl::begin_shutdown() {
   housekeeping_timer.cancel();
   // Tell streaming clients over UDP too: it reaches them even when TCP is backed up.
   for (const auto& [id, s] : sessions) {
-    if (s->state != detail::UdpState::Streaming) continue;
+    if (s->state != detail::UdpState::Streaming || s->transport != detail::Transport::Udp) continue;
     const auto bye = protocol::write_server_disconnect(s->key, s->id, s->next_packet++);
     detail::send_now(udp.native_handle(), s->endpoint, bye, counters);
   }
@@ -288,6 +309,7 @@ void Server::Impl::remove_session(uint32_t id) {
   if (s.state == detail::UdpState::Streaming) counters.streaming.fetch_sub(1);
   counters.clients.fetch_sub(1);
   counters.clients_by_role[static_cast<size_t>(s.role)].fetch_sub(1);
+  if (s.transport == detail::Transport::WebSocket) counters.ws_clients.fetch_sub(1);
   if (s.role == protocol::Role::Player) push_command(PlayerLeft{id});
   {
     const std::lock_guard lock(command_mutex);
@@ -395,6 +417,26 @@ void Server::send_operator_result(uint32_t session, const protocol::OperatorResu
     if (it == m.sessions.end()) return;
     if (auto c = it->second->connection.lock()) c->send(frame);
   });
+}
+
+void Server::adopt_websocket(WebSocketUpgrade&& upgrade) {
+  Impl& m = *impl_;
+  boost::system::error_code ec;
+  const auto local = upgrade.socket.local_endpoint(ec);
+  if (ec) return;
+  // Onto the network thread's io_context: the descriptor changes hands, not the connection.
+  const int fd = upgrade.socket.release(ec);
+  if (ec) return;
+  tcp::socket socket(m.io);
+  socket.assign(local.protocol(), fd, ec);
+  if (ec) {
+    ::close(fd);
+    return;
+  }
+  asio::post(m.io,
+             [&m, socket = std::move(socket), request = std::move(upgrade.request)]() mutable {
+               m.on_websocket(std::move(socket), std::move(request));
+             });
 }
 
 void Server::record_tick(double tick_ms, bool late) {

@@ -20,6 +20,8 @@
 #include <boost/asio/ip/tcp.hpp>
 #include <boost/asio/ip/udp.hpp>
 #include <boost/asio/steady_timer.hpp>
+#include <boost/beast/http/empty_body.hpp>
+#include <boost/beast/http/message.hpp>
 
 #include "atomic_counters.hpp"
 #include "connection.hpp"
@@ -42,6 +44,10 @@ struct Server::Impl final : detail::ConnectionOwner {
   void run();   // starts the network thread
   void stop();  // from ~Server: Bye to all, bounded flush, join
   void accept();
+  // A connection handed over by the HTTP server (adopt_websocket), on the network thread.
+  void on_websocket(boost::asio::ip::tcp::socket socket,
+                    boost::beast::http::request<boost::beast::http::empty_body> request);
+  [[nodiscard]] bool room_for_connection() const;
   void housekeeping();
   void send_stats();
   void begin_shutdown();
@@ -59,6 +65,8 @@ struct Server::Impl final : detail::ConnectionOwner {
   void on_bad_frame(const std::shared_ptr<detail::Connection>& c, protocol::Drop reason) override;
   void on_overflow(const std::shared_ptr<detail::Connection>& c) override;
   void on_closed(const std::shared_ptr<detail::Connection>& c) override;
+  void on_bad_message(const std::shared_ptr<detail::Connection>& c) override;
+  void on_snapshot_written(const std::shared_ptr<detail::Connection>& c, uint16_t seq) override;
   void on_hello(const std::shared_ptr<detail::Connection>& c, const protocol::Hello& hello);
   void reject(const std::shared_ptr<detail::Connection>& c, protocol::RejectCode code,
               std::string reason);
@@ -93,6 +101,12 @@ struct Server::Impl final : detail::ConnectionOwner {
   void transmit(detail::Session& s, const protocol::EncodedSnapshot& enc,
                 const detail::SentSnapshot* base, const Frame& frame, bool shared,
                 detail::DatagramBatch& batch);
+  // WebSocket: the parts as channel-2 messages; the bytes that cost the budget.
+  size_t transmit_ws(detail::Session& s, const protocol::EncodedSnapshot& enc,
+                     const protocol::SnapshotPacketHeader& header);
+  [[nodiscard]] bool sealed_for(const detail::Session& s) const {
+    return config.encrypt && s.transport == detail::Transport::Udp;
+  }
   void count_baselines();
   void learn_usual_cost(const Frame& frame);
   protocol::ViewPtr canonical(const protocol::ViewPtr& view);

@@ -1,7 +1,8 @@
 #pragma once
-// One client's state on the network thread, from its Welcome to the end of its TCP
-// connection: credentials, the UDP handshake, the replay window, the ring of snapshots sent
-// (baselines), interest accumulators and the bandwidth budget.
+// One client's state on the network thread, from its Welcome to the end of its control
+// connection (TCP, or a WebSocket whose session streams from its Welcome on): credentials, the UDP
+// handshake, the replay window, the ring of snapshots sent (baselines), interest accumulators and
+// the bandwidth budget.
 
 #include <cstdint>
 #include <deque>
@@ -23,6 +24,12 @@
 namespace throng::net::detail {
 
 class Connection;
+class WsConnection;
+
+enum class Transport : uint8_t {
+  Udp,        // snapshots over UDP after the handshake (SPEC.md §4)
+  WebSocket,  // snapshots on the control connection itself (SPEC.md §11): no handshake
+};
 
 enum class UdpState : uint8_t {
   AwaitingConnect,  // Welcome sent; no valid ConnectRequest yet
@@ -46,6 +53,8 @@ struct Session {
   protocol::Role role = protocol::Role::Spectator;
   std::string name;
   std::weak_ptr<Connection> connection;
+  Transport transport = Transport::Udp;
+  std::weak_ptr<WsConnection> ws;  // WebSocket: the same connection, for snapshots
   protocol::SessionKey key{};
   Clock::time_point welcomed{};
 

@@ -15,9 +15,11 @@
 #include <algorithm>
 #include <chrono>
 #include <cmath>
+#include <cstring>
 
 #include "server_impl.hpp"
 #include "throng/protocol/version.hpp"
+#include "ws_connection.hpp"
 
 namespace throng::net {
 
@@ -41,14 +43,18 @@ constexpr double kMinSharedRate = 0.5;
 constexpr double kRateMargin = 0.97;  // picks slightly fewer frames than affordable
 // Network-thread time per frame for views of their own (a third of a 30 Hz frame).
 constexpr double kOwnViewsMsPerFrame = 10.0;
+// Snapshots a WebSocket client keeps for baselines (SPEC.md §11).
+constexpr size_t kWsBaselines = 32;
 
 double ewma(double old, double sample) {
   return old <= 0 ? sample : old + kEstimateGain * (sample - old);
 }
 
-// Wire bytes of an encoding sent to one client: its header per part (and tag when sealed).
-size_t wire_bytes(const protocol::EncodedSnapshot& e, bool sealed) {
-  const size_t per_part = protocol::kSnapshotHeaderBytes + (sealed ? protocol::kAeadTagBytes : 0);
+// Wire bytes of an encoding sent to one client: its header per part (and tag when sealed;
+// channel byte and WebSocket frame header on a WebSocket).
+size_t wire_bytes(const detail::Session& s, const protocol::EncodedSnapshot& e, bool sealed) {
+  size_t per_part = protocol::kSnapshotHeaderBytes + (sealed ? protocol::kAeadTagBytes : 0);
+  if (s.transport == detail::Transport::WebSocket) per_part += detail::kWsOverheadBytes;
   return e.bytes() + e.parts.size() * per_part;
 }
 
@@ -178,7 +184,7 @@ Server::Impl::SharedDecision Server::Impl::shared_decision(detail::Session& s, c
                                                            double budget, double per_snapshot) {
   using K = SharedDecision::Kind;
   const auto cost_of = [&](const detail::EncodedPtr& e) {
-    return static_cast<double>(wire_bytes(*e, config.encrypt) * 8);
+    return static_cast<double>(wire_bytes(s, *e, sealed_for(s)) * 8);
   };
   // Short: the shared deltas' usual cost exceeds what the budget pays at half the rate.
   const double usual = static_cast<double>(frame.view->agents.size()) * shared_delta_bits_per_agent;
@@ -286,13 +292,16 @@ void Server::Impl::transmit(detail::Session& s, const protocol::EncodedSnapshot&
                             detail::DatagramBatch& batch) {
   const uint16_t seq = s.next_seq++;
   size_t bytes = 0;
-  for (const auto& part : enc.parts) {
-    protocol::SnapshotPacketHeader h;
-    h.session_id = s.id;
+  protocol::SnapshotPacketHeader first;
+  first.session_id = s.id;
+  first.seq = seq;
+  first.baseline_seq = base ? base->seq : protocol::kNoBaselineSeq;
+  first.ack_packet = s.replay.highest();
+  if (s.transport == detail::Transport::WebSocket) bytes = transmit_ws(s, enc, first);
+  for (size_t i = 0; s.transport == detail::Transport::Udp && i < enc.parts.size(); ++i) {
+    const auto& part = enc.parts[i];
+    protocol::SnapshotPacketHeader h = first;
     h.packet = s.next_packet++;
-    h.seq = seq;
-    h.baseline_seq = base ? base->seq : protocol::kNoBaselineSeq;
-    h.ack_packet = s.replay.highest();
     if (config.encrypt) {
       const auto sealed = protocol::write_sealed_snapshot(s.key, h, part);
       if (sealed.size() > protocol::kMaxDatagramBytes) {
@@ -325,7 +334,36 @@ void Server::Impl::transmit(detail::Session& s, const protocol::EncodedSnapshot&
   // came out equal from different baselines are made one, so those clients share too.
   s.ring.push_back({seq, frame.tick, shared ? canonical(enc.view) : enc.view, shared, Clock::now(),
                     false, full});
-  while (s.ring.size() > config.baseline_window) s.ring.pop_front();
+  // A browser keeps the last kWsBaselines snapshots it decoded (SPEC.md §11), whatever the
+  // window over UDP.
+  const size_t window = s.transport == detail::Transport::WebSocket
+                            ? std::min<size_t>(config.baseline_window, kWsBaselines)
+                            : config.baseline_window;
+  while (s.ring.size() > window) s.ring.pop_front();
+}
+
+size_t Server::Impl::transmit_ws(detail::Session& s, const protocol::EncodedSnapshot& enc,
+                                 const protocol::SnapshotPacketHeader& first) {
+  const auto ws = s.ws.lock();
+  if (!ws) return 0;
+  size_t bytes = 0;
+  for (size_t i = 0; i < enc.parts.size(); ++i) {
+    protocol::SnapshotPacketHeader h = first;
+    h.packet = s.next_packet++;
+    const auto head = protocol::write_snapshot_header(h);
+    const auto& part = enc.parts[i];
+    auto datagram = std::make_shared<std::vector<uint8_t>>(head.size() + part.size());
+    std::memcpy(datagram->data(), head.data(), head.size());
+    if (!part.empty()) std::memcpy(datagram->data() + head.size(), part.data(), part.size());
+    bytes += datagram->size() + detail::kWsOverheadBytes;
+    const bool last = i + 1 == enc.parts.size();
+    // A full queue ends the connection (after this frame): the rest would go nowhere.
+    if (!ws->send_datagram(std::move(datagram),
+                           last ? std::optional<uint16_t>(first.seq) : std::nullopt)) {
+      break;
+    }
+  }
+  return bytes;
 }
 
 }  // namespace throng::net

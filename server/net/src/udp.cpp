@@ -97,6 +97,8 @@ void Server::Impl::on_datagram(std::span<const uint8_t> data, const udp::endpoin
   const auto it = sessions.find(h->session_id);
   if (it == sessions.end()) return drop(Drop::UnknownSession);
   detail::Session& s = *it->second;
+  // A WebSocket session's snapshots and acks are on its connection (SPEC.md §11).
+  if (s.transport == detail::Transport::WebSocket) return drop(Drop::NotAllowed);
   if (!protocol::verify_mac(s.key, data)) return drop(Drop::BadMac);
   if (h->type == PacketType::ChallengeResponse) {
     if (s.state == detail::UdpState::AwaitingConnect) return drop(Drop::UnknownSession);
@@ -132,7 +134,10 @@ void Server::Impl::on_connect_request(std::span<const uint8_t> data,
   if (it == sessions.end()) return drop(Drop::UnknownSession);  // its TCP connection ended
   detail::Session& s = *it->second;
   // A vision process never streams: its token opens no UDP session (and so no snapshots).
-  if (s.role == protocol::Role::Vision) return drop(Drop::NotAllowed);
+  // Nor does a WebSocket's: its stream is the connection it came in on.
+  if (s.role == protocol::Role::Vision || s.transport == detail::Transport::WebSocket) {
+    return drop(Drop::NotAllowed);
+  }
   if (!s.replay.accept(h.packet)) return drop(Drop::Replayed);
   const auto now = Clock::now();
   s.last_udp = now;

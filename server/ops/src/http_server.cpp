@@ -14,6 +14,7 @@
 #include <boost/asio/steady_timer.hpp>
 #include <boost/beast/core.hpp>
 #include <boost/beast/http.hpp>
+#include <boost/beast/websocket/rfc6455.hpp>
 
 namespace throng::ops {
 
@@ -28,10 +29,11 @@ using boost::system::error_code;
 // counters below), so the counters are declared before it.
 struct HttpServer::Impl {
   HttpServerConfig config;
-  std::unordered_map<std::string, HttpHandler> routes;  // read-only once started
+  std::unordered_map<std::string, HttpHandler> routes;             // read-only once started
+  std::unordered_map<std::string, UpgradeHandler> upgrade_routes;  // likewise
 
   std::atomic<uint64_t> connections{0}, rejected{0}, requests{0}, bad_requests{0}, not_found{0},
-      bad_methods{0}, timeouts{0}, handler_errors{0};
+      bad_methods{0}, timeouts{0}, handler_errors{0}, upgrades{0};
   std::atomic<uint32_t> open{0};
 
   asio::io_context ioc{1};
@@ -102,11 +104,22 @@ private:
     dispatch(parser_->get());
   }
 
-  // Where an upgrade route (WebSocket, issue 8) would take the request over; see the header.
   void dispatch(const http::request<http::empty_body>& request) {
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
     const bool head = request.method() == http::verb::head;
+    if (const auto up = upgrade_route(request); up != server_.upgrade_routes.end()) {
+      if (!beast::websocket::is_upgrade(request)) {
+        return respond(426, "this path takes a WebSocket upgrade\n", keep_alive, head, version,
+                       false, "text/plain; charset=utf-8", true);
+      }
+      if (buffer_.size() != 0) {  // bytes after the request, before our answer: not a client
+        server_.bad_requests.fetch_add(1, std::memory_order_relaxed);
+        return respond(400, "bad request: data before the upgrade was answered\n", false, false,
+                       version);
+      }
+      return hand_over(up->second);
+    }
     if (request.method() != http::verb::get && !head) {
       server_.bad_methods.fetch_add(1, std::memory_order_relaxed);
       return respond(405, "method not allowed\n", keep_alive, false, version, true);
@@ -136,9 +149,30 @@ private:
             answer.content_type);
   }
 
+  [[nodiscard]] std::unordered_map<std::string, UpgradeHandler>::const_iterator upgrade_route(
+      const http::request<http::empty_body>& request) const {
+    const auto raw_target = request.target();
+    const std::string_view target{raw_target.data(), raw_target.size()};
+    return server_.upgrade_routes.find(std::string(target.substr(0, target.find('?'))));
+  }
+
+  // The connection leaves this server: it no longer counts as open from here on.
+  void hand_over(const UpgradeHandler& handler) {
+    server_.upgrades.fetch_add(1, std::memory_order_relaxed);
+    auto request = parser_->release();
+    tcp::socket socket = stream_.release_socket();
+    try {
+      handler(std::move(socket), std::move(request));
+    } catch (const std::exception& e) {
+      server_.handler_errors.fetch_add(1, std::memory_order_relaxed);
+      spdlog::warn("http: upgrade handler failed: {}", e.what());
+    }
+  }
+
   void respond(unsigned status, std::string body, bool keep_alive, bool head, unsigned version,
                bool allow_header = false,
-               const std::string& content_type = "text/plain; charset=utf-8") {
+               const std::string& content_type = "text/plain; charset=utf-8",
+               bool upgrade_header = false) {
     server_.requests.fetch_add(1, std::memory_order_relaxed);
     response_ = {};
     response_.version(version);
@@ -146,6 +180,7 @@ private:
     response_.set(http::field::server, "throng");
     response_.set(http::field::content_type, content_type);
     if (allow_header) response_.set(http::field::allow, "GET, HEAD");
+    if (upgrade_header) response_.set(http::field::upgrade, "websocket");
     response_.keep_alive(keep_alive);
     response_.body() = std::move(body);
     response_.prepare_payload();
@@ -245,7 +280,21 @@ sim::Status HttpServer::route(std::string path, HttpHandler handler) {
     return failure("http: route '" + path + "' does not begin with '/'");
   }
   if (!handler) return failure("http: route " + path + " has no handler");
-  if (!impl_->routes.emplace(path, std::move(handler)).second) {
+  if (impl_->upgrade_routes.contains(path) ||
+      !impl_->routes.emplace(path, std::move(handler)).second) {
+    return failure("http: route " + path + " already exists");
+  }
+  return sim::Status::success();
+}
+
+sim::Status HttpServer::upgrade_route(std::string path, UpgradeHandler handler) {
+  if (impl_->started) return failure("http: routes must be added before start()");
+  if (path.empty() || path.front() != '/') {
+    return failure("http: route '" + path + "' does not begin with '/'");
+  }
+  if (!handler) return failure("http: route " + path + " has no handler");
+  if (impl_->routes.contains(path) ||
+      !impl_->upgrade_routes.emplace(path, std::move(handler)).second) {
     return failure("http: route " + path + " already exists");
   }
   return sim::Status::success();
@@ -322,6 +371,7 @@ HttpStats HttpServer::stats() const {
   out.bad_methods = s.bad_methods.load(std::memory_order_relaxed);
   out.timeouts = s.timeouts.load(std::memory_order_relaxed);
   out.handler_errors = s.handler_errors.load(std::memory_order_relaxed);
+  out.upgrades = s.upgrades.load(std::memory_order_relaxed);
   out.open_connections = s.open.load(std::memory_order_relaxed);
   return out;
 }

@@ -1,6 +1,10 @@
 #pragma once
 // The server's network layer: TCP control channel + UDP snapshot stream (protocol/SPEC.md).
 //
+// WebSocket spectators (SPEC.md §11) come in on the HTTP port and are handed over with
+// adopt_websocket(); they are sessions like the others, with their snapshots on the same
+// connection instead of UDP.
+//
 // Threading: the Server runs its own io_context on its own thread(s). The simulation thread
 // only calls publish(), publish_event(), record_tick(), assign_leader() and take_commands(),
 // none of which touches a socket or waits on one: they hand data over under a short mutex. A
@@ -74,16 +78,20 @@ struct TracksReceived {
 using Command =
     std::variant<PlayerJoined, PlayerLeft, PlayerInput, OperatorRequest, TracksReceived>;
 
+struct WebSocketUpgrade;  // throng/net/websocket.hpp
+
 struct Counters {
-  uint32_t clients = 0;    // sessions with a TCP connection
-  uint32_t streaming = 0;  // sessions past the UDP handshake
+  uint32_t clients = 0;     // sessions with a TCP connection
+  uint32_t streaming = 0;   // sessions receiving snapshots: past the UDP handshake, or WebSocket
+  uint32_t ws_clients = 0;  // sessions on a WebSocket (spectators; also in clients_by_role)
+  uint64_t ws_bad_messages = 0;  // WebSocket messages dropped: text, bad channel, bad frame, size
   // Sessions by role, indexed by protocol::Role: spectator, player, operator, vision.
   std::array<uint32_t, 4> clients_by_role{};
   uint64_t track_sets = 0;            // TrackSets accepted from vision sessions
   uint64_t track_sets_coalesced = 0;  // replaced by a newer one (or over the cap) before taken
   uint64_t datagrams_in = 0, datagrams_out = 0, bytes_in = 0, bytes_out = 0;
   uint64_t send_drops = 0;        // UDP sends that would have blocked
-  uint64_t slow_disconnects = 0;  // TCP clients dropped for a full queue
+  uint64_t slow_disconnects = 0;  // clients dropped for a full queue (TCP or WebSocket)
   uint64_t encodes = 0, encode_cache_hits = 0, full_snapshots = 0;
   double encode_ms = 0;           // total time spent encoding snapshots
   double snapshot_tick_ms = 0;    // network-thread time on snapshot ticks (encodes included)
@@ -112,6 +120,9 @@ public:
   void assign_leader(uint32_t session, uint32_t leader_wire_id);  // player's LeaderAssigned
   void send_operator_result(uint32_t session, const protocol::OperatorResult& result);
   void record_tick(double tick_ms, bool late);  // feeds ServerStats
+  // From any thread (the HTTP server's): the connection is answered and served on the
+  // network thread. Refused (closed) beyond max_clients plus a few spare, or when stopping.
+  void adopt_websocket(WebSocketUpgrade&& upgrade);
   std::vector<Command> take_commands();
 
   [[nodiscard]] Counters counters() const;

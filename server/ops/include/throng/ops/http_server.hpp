@@ -1,6 +1,6 @@
 #pragma once
-// A small HTTP/1.1 server (Boost.Beast) on its own thread, for /metrics, /health and, later,
-// the spectator page (issue 8).
+// A small HTTP/1.1 server (Boost.Beast) on its own thread, for /metrics, /health, the
+// spectator page and its WebSocket (issue 8).
 //
 // Requests are routed by method and exact path (the query string is not part of the path):
 // GET and HEAD reach the handler registered for the path (HEAD gets GET's headers without
@@ -13,11 +13,14 @@
 //     nothing (or reads nothing) is closed after it; kept-alive connections idle likewise;
 //   - at most max_connections are open at once; one more is accepted and closed at once.
 //
-// Extension point (issue 8: the spectator page's WebSocket on the same port): the connection
-// reads each request's header into a parser it owns, then dispatches it (http_server.cpp,
-// Session::dispatch). An upgrade route would be a second table looked up there, before the
-// plain routes, and would hand the session's stream and the parsed request to the route's
-// handler (boost::beast::websocket::stream::async_accept takes both), ending the session.
+// Upgrade routes (the spectator page's WebSocket on the same port): a GET whose headers ask
+// for a WebSocket (Connection: Upgrade, Upgrade: websocket) on a path registered with
+// upgrade_route() is not answered here: the connection's socket and the parsed request go to
+// the route's handler, on the server's thread, and the connection stops being this server's
+// (it no longer counts in open_connections or against max_connections; HttpStats::upgrades
+// counts them). The handler answers the upgrade itself (websocket::stream::async_accept
+// takes the request). A plain GET of such a path gets 426 Upgrade Required. A client that
+// sent bytes beyond the request before the answer breaks RFC 6455 §4.1 and gets 400.
 
 #include <atomic>
 #include <cstdint>
@@ -25,6 +28,10 @@
 #include <memory>
 #include <string>
 #include <string_view>
+
+#include <boost/asio/ip/tcp.hpp>
+#include <boost/beast/http/empty_body.hpp>
+#include <boost/beast/http/message.hpp>
 
 #include "throng/sim/status.hpp"
 
@@ -51,6 +58,11 @@ struct HttpResponse {
 };
 
 using HttpHandler = std::function<HttpResponse(const HttpRequest&)>;
+// Takes the connection over: the socket belongs to the HTTP server's io_context, with nothing
+// pending on it; the handler may move it elsewhere (tcp::socket::release()).
+using UpgradeHandler =
+    std::function<void(boost::asio::ip::tcp::socket socket,
+                       boost::beast::http::request<boost::beast::http::empty_body> request)>;
 
 // Since start; read from any thread.
 struct HttpStats {
@@ -62,6 +74,7 @@ struct HttpStats {
   uint64_t bad_methods = 0;           // 405
   uint64_t timeouts = 0;              // connections closed for a read or write past timeout_s
   uint64_t handler_errors = 0;        // 500: a handler threw
+  uint64_t upgrades = 0;              // connections handed to an upgrade route
   uint32_t open_connections = 0;
 };
 
@@ -74,6 +87,8 @@ public:
 
   // Before start(): `path` must begin with '/' and not be routed already.
   sim::Status route(std::string path, HttpHandler handler);
+  // Before start(): WebSocket upgrades on `path` go to `handler`; the same rules for `path`.
+  sim::Status upgrade_route(std::string path, UpgradeHandler handler);
 
   // Binds, listens and starts the thread. Errors name the address and the reason ("address
   // already in use", "invalid address"); start() a second time is an error.

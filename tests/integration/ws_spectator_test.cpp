@@ -1,0 +1,324 @@
+// WebSocket spectators (SPEC.md §11): the real path, ops::HttpServer's upgrade route handing
+// connections to a net::Server, with a Beast client on loopback decoding what it gets. Every
+// wait is bounded; servers listen on 127.0.0.1, ephemeral ports.
+
+#include <gtest/gtest.h>
+
+#include <chrono>
+#include <cstdio>
+#include <memory>
+#include <string>
+#include <thread>
+#include <vector>
+
+#include "integration/net_server_raw_client.hpp"
+#include "integration/ws_test_client.hpp"
+#include "throng/net/server.hpp"
+#include "throng/net/websocket.hpp"
+#include "throng/ops/http_server.hpp"
+
+namespace throng::test {
+namespace {
+
+using protocol::Drop;
+using protocol::Role;
+
+class WsSpectatorTest : public ::testing::Test {
+protected:
+  void start(net::ServerConfig config = {}, size_t agents = 200) {
+    config.bind_address = "127.0.0.1";
+    config.port = 0;
+    auto s = net::Server::start(config, test_scene(), quant_);
+    ASSERT_TRUE(s.ok()) << s.error().message;
+    server_ = std::move(*s);
+    ops::HttpServerConfig hc;
+    hc.bind_address = "127.0.0.1";
+    hc.port = 0;
+    http_ = std::make_unique<ops::HttpServer>(hc);
+    ASSERT_TRUE(
+        http_
+            ->upgrade_route(
+                "/ws",
+                [this](boost::asio::ip::tcp::socket socket,
+                       boost::beast::http::request<boost::beast::http::empty_body> request) {
+                  server_->adopt_websocket({std::move(socket), std::move(request)});
+                })
+            .ok());
+    ASSERT_TRUE(http_->start().ok());
+    publisher_ = std::make_unique<Publisher>(*server_, quant_, agents);
+  }
+  void TearDown() override {
+    publisher_.reset();
+    http_.reset();  // before the server its handler posts to
+    server_.reset();
+  }
+  [[nodiscard]] uint16_t ws_port() const { return http_->port(); }
+  [[nodiscard]] net::Counters counters() const { return server_->counters(); }
+  std::unique_ptr<WsSpectator> spectator(int rcvbuf = 0) {
+    auto c = std::make_unique<WsSpectator>(ws_port(), quant_, rcvbuf);
+    EXPECT_TRUE(c->ws.ok()) << "the WebSocket upgrade failed";
+    return c;
+  }
+  template <class Pred>
+  bool eventually(Pred pred, std::chrono::milliseconds timeout = 3000ms) {
+    const auto until = Clock::now() + timeout;
+    while (!pred() && Clock::now() < until) std::this_thread::sleep_for(5ms);
+    return pred();
+  }
+
+  protocol::Quantization quant_ = test_quantization();
+  std::unique_ptr<net::Server> server_;
+  std::unique_ptr<ops::HttpServer> http_;
+  std::unique_ptr<Publisher> publisher_;
+};
+
+TEST_F(WsSpectatorTest, StreamsSnapshotsThatDecodeToThePublishedWorld) {
+  start();
+  auto c = spectator();
+  ASSERT_TRUE(c->hello());
+  EXPECT_EQ(c->welcome->role, Role::Spectator);
+  EXPECT_FALSE(c->welcome->encrypted);
+  EXPECT_EQ(c->welcome->scene.name, test_scene().name);
+  EXPECT_TRUE(eventually([&] { return counters().ws_clients == 1; }));
+  EXPECT_EQ(counters().clients_by_role[static_cast<size_t>(Role::Spectator)], 1u);
+
+  // Every snapshot decodes against a baseline this client holds, and is the world as
+  // published at its tick.
+  uint64_t matched = 0, wrong = 0;
+  const auto until = Clock::now() + 10s;
+  while (matched < 90 && Clock::now() < until && !c->ws.closed()) {
+    if (!c->pump(50ms)) continue;
+    const auto truth = publisher_->view_at(c->latest->tick);
+    ASSERT_NE(truth, nullptr) << "a snapshot of a tick never published: " << c->latest->tick;
+    const std::string diff = compare_views(*c->latest, *truth, 0.5f);
+    if (!diff.empty() && wrong++ == 0) ADD_FAILURE() << "tick " << c->latest->tick << ": " << diff;
+    ++matched;
+  }
+  EXPECT_EQ(matched, 90u) << "too few snapshots in 10 s";
+  EXPECT_EQ(wrong, 0u);
+  EXPECT_EQ(c->decode_failures, 0u);
+  EXPECT_EQ(c->bad_messages, 0u);
+  // Written means acknowledged: after the first full snapshot the server codes deltas.
+  EXPECT_GE(c->deltas, matched - 3) << c->full_snapshots << " full snapshots";
+  EXPECT_EQ(counters().drops, (net::Counters{}).drops) << "the spectator caused drops";
+
+  // A Bye ends the session at once.
+  ASSERT_TRUE(c->ws.send_control(protocol::Bye{protocol::ByeReason::Normal, "done"}));
+  EXPECT_TRUE(eventually([&] { return counters().clients == 0 && counters().ws_clients == 0; }));
+  EXPECT_TRUE(c->ws.wait_closed(3000ms));
+}
+
+TEST_F(WsSpectatorTest, GetsStatsAndTheStandingEvents) {
+  start();
+  protocol::Event mode;
+  mode.kind = protocol::EventKind::ModeChange;
+  mode.value = 2;
+  mode.text = "herding";
+  server_->publish_event(mode);
+  auto c = spectator();
+  ASSERT_TRUE(c->hello());
+  const auto until = Clock::now() + 4s;
+  while ((c->stats == 0 || c->events.empty()) && Clock::now() < until) c->pump(50ms);
+  ASSERT_FALSE(c->events.empty()) << "a late joiner was not told the mode";
+  EXPECT_EQ(c->events.front().kind, protocol::EventKind::ModeChange);
+  EXPECT_EQ(c->events.front().text, "herding");
+  EXPECT_GT(c->stats, 0u) << "no ServerStats within 4 s";
+
+  protocol::Event notice;
+  notice.kind = protocol::EventKind::Notice;
+  notice.text = "hello browsers";
+  server_->publish_event(notice);
+  const auto until2 = Clock::now() + 3s;
+  while (c->events.back().text != notice.text && Clock::now() < until2) c->pump(50ms);
+  EXPECT_EQ(c->events.back().text, notice.text);
+}
+
+// The bucket that limits a UDP client limits a WebSocket: over a few seconds the bytes on the
+// wire stay within budget × time + the bucket's depth (0.5 s) + one snapshot of debt.
+TEST_F(WsSpectatorTest, BandwidthBudgetHolds) {
+  net::ServerConfig config;
+  // The crowd's shared deltas cost about 70 kbit/s (1,000 agents on circles, 30 Hz): this
+  // budget affords a third of that, so the server must skip and thin.
+  config.budget_bps = 24'000;
+  start(config, 1000);
+  auto c = spectator();
+  ASSERT_TRUE(c->hello());
+  ASSERT_TRUE(c->receive(3, 5000ms));
+  // Drain what was queued before measuring (the first full snapshot borrowed ahead).
+  const auto settle = Clock::now() + 1500ms;
+  while (Clock::now() < settle) c->pump(20ms);
+  const uint64_t bytes0 = c->ws.bytes_received();
+  const uint64_t snaps0 = c->snapshots;
+  const auto t0 = Clock::now();
+  while (Clock::now() - t0 < 4s) c->pump(20ms);
+  const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
+  // Received message bytes, plus the 2-4 bytes of WebSocket header per message the server
+  // counts too (bounded here by the kWsOverheadBytes it charges per part).
+  const double bits = static_cast<double>(c->ws.bytes_received() - bytes0) * 8.0;
+  const double allowed =
+      config.budget_bps * (seconds + 0.5) + 8.0 * static_cast<double>(c->largest_snapshot_bytes);
+  EXPECT_LE(bits, allowed) << bits / seconds << " bit/s over " << seconds << " s";
+  std::printf("budget %u bit/s: received %.0f bit/s over %.1f s, %llu snapshots\n",
+              config.budget_bps, bits / seconds, seconds,
+              static_cast<unsigned long long>(c->snapshots - snaps0));
+  // And the budget is what limits it: the client still gets a useful stream.
+  EXPECT_GE(bits / seconds, 0.5 * config.budget_bps);
+  EXPECT_GE(c->snapshots - snaps0, 10u);
+  EXPECT_EQ(c->decode_failures, 0u);
+  EXPECT_GT(counters().budget_skips + counters().per_client_views, 0u)
+      << "the budget never came into play";
+}
+
+TEST_F(WsSpectatorTest, MaxClientsCountsWebSocketAndUdpTogether) {
+  net::ServerConfig config;
+  config.max_clients = 2;
+  start(config);
+  StreamingClient udp(server_->port(), quant_);
+  ASSERT_TRUE(udp.ok());
+  auto first = spectator();
+  ASSERT_TRUE(first->hello());
+  auto second = spectator();
+  EXPECT_FALSE(second->hello());
+  ASSERT_TRUE(second->reject.has_value());
+  EXPECT_EQ(second->reject->code, protocol::RejectCode::ServerFull);
+  RawClient tcp(server_->port(), quant_);
+  const auto r = tcp.hello(Role::Spectator);
+  ASSERT_TRUE(r.reject.has_value());
+  EXPECT_EQ(r.reject->code, protocol::RejectCode::ServerFull);
+  EXPECT_EQ(counters().clients, 2u);
+  EXPECT_EQ(counters().clients_by_role[static_cast<size_t>(Role::Spectator)], 2u);
+  EXPECT_EQ(counters().ws_clients, 1u);
+  EXPECT_TRUE(udp.receives(3));
+  EXPECT_TRUE(first->receive(3));
+}
+
+TEST_F(WsSpectatorTest, OnlySpectatorsOfThisVersion) {
+  start();
+  for (const Role role : {Role::Player, Role::Operator, Role::Vision}) {
+    auto c = spectator();
+    EXPECT_FALSE(c->hello(role));
+    ASSERT_TRUE(c->reject.has_value());
+    EXPECT_EQ(c->reject->code, protocol::RejectCode::BadRequest);
+    EXPECT_EQ(c->reject->reason, "the WebSocket carries spectators only");
+    EXPECT_TRUE(c->ws.wait_closed(3000ms));
+  }
+  auto old = spectator();
+  EXPECT_FALSE(old->hello(Role::Spectator, protocol::kProtocolVersion + 1));
+  ASSERT_TRUE(old->reject.has_value());
+  EXPECT_EQ(old->reject->code, protocol::RejectCode::VersionMismatch);
+  EXPECT_TRUE(old->ws.wait_closed(3000ms));
+  EXPECT_EQ(counters().clients, 0u);
+  EXPECT_EQ(drops(counters(), Drop::BadVersion), 1u);
+}
+
+TEST_F(WsSpectatorTest, BadMessagesAreDroppedAndCountedAndOthersKeepStreaming) {
+  start();
+  auto good = spectator();
+  ASSERT_TRUE(good->hello());
+  auto bad = spectator();
+  ASSERT_TRUE(bad->hello());
+  ASSERT_TRUE(bad->receive(2));
+
+  std::vector<uint8_t> bye = {0x01};
+  const auto frame = protocol::encode_frame(protocol::Bye{protocol::ByeReason::Normal, "x"});
+  bye.insert(bye.end(), frame.begin(), frame.end());
+  std::vector<uint8_t> trailing = bye;
+  trailing.push_back(0);
+  std::vector<uint8_t> cut(bye.begin(), bye.end() - 1);
+  std::vector<uint8_t> unknown_type = {0x01, 1, 0, 0, 0, 200};
+  std::vector<uint8_t> datagram = {0x02, 1, 2, 3, 4, 5, 6, 7, 8, 9, 10, 11, 12, 13};
+  const std::vector<std::vector<uint8_t>> garbage = {{},  {0x07, 1, 2, 3}, datagram, trailing,
+                                                     cut, unknown_type,    {0x01}};
+  const uint64_t before = counters().ws_bad_messages;
+  EXPECT_TRUE(bad->ws.send_message(std::vector<uint8_t>{'h', 'i'}, true));  // text
+  for (const auto& m : garbage) EXPECT_TRUE(bad->ws.send_message(m));
+  const uint64_t sent = 1 + garbage.size();
+  EXPECT_TRUE(eventually([&] { return counters().ws_bad_messages >= before + sent; }));
+  EXPECT_EQ(counters().ws_bad_messages, before + sent);
+  EXPECT_EQ(drops(counters(), Drop::BadType), 1u);  // the unknown control type
+  // Dropped, not fatal: the misbehaving one streams on, and so does everyone else.
+  EXPECT_TRUE(bad->receive(5));
+  EXPECT_TRUE(good->receive(5));
+  EXPECT_EQ(counters().ws_clients, 2u);
+
+  // Over 64 KiB ends its connection; the others are untouched.
+  const std::vector<uint8_t> huge(70 * 1024, 0x01);
+  bad->ws.send_message(huge);
+  EXPECT_TRUE(bad->ws.wait_closed(3000ms));
+  EXPECT_TRUE(eventually([&] { return counters().ws_clients == 1; }));
+  EXPECT_EQ(counters().ws_bad_messages, before + sent + 1);
+  EXPECT_TRUE(good->receive(5));
+  EXPECT_EQ(good->decode_failures, 0u);
+}
+
+TEST_F(WsSpectatorTest, SlowReaderIsDisconnectedAndCounted) {
+  net::ServerConfig config;
+  config.tcp_queue_bytes = 64 * 1024;
+  start(config);
+  auto good = spectator();
+  ASSERT_TRUE(good->hello());
+  auto slow = spectator(4096);
+  ASSERT_TRUE(slow->hello());
+  // The slow one never reads again; the good one keeps reading throughout. Events (about
+  // 4 MB/s) fill the slow one's socket buffers, then its queue.
+  protocol::Event e;
+  e.kind = protocol::EventKind::Notice;
+  e.text = std::string(1000, 'x');
+  const auto until = Clock::now() + 20s;
+  while (counters().slow_disconnects == 0 && Clock::now() < until) {
+    for (int i = 0; i < 20; ++i) server_->publish_event(e);
+    const auto next = Clock::now() + 5ms;
+    while (Clock::now() < next) good->pump(1ms);
+  }
+  EXPECT_EQ(counters().slow_disconnects, 1u) << "the slow reader was never dropped";
+  EXPECT_TRUE(eventually([&] { return counters().ws_clients == 1; }));
+  EXPECT_TRUE(good->receive(5));
+  EXPECT_EQ(good->decode_failures, 0u);
+}
+
+TEST_F(WsSpectatorTest, NoHelloInTimeIsClosed) {
+  net::ServerConfig config;
+  config.handshake_timeout_s = 0.3;
+  start(config);
+  auto c = spectator();
+  const auto t0 = Clock::now();
+  while (!c->ws.closed() && Clock::now() - t0 < 5s) c->pump(50ms);
+  EXPECT_TRUE(c->ws.closed());
+  ASSERT_TRUE(c->bye.has_value()) << "closed without saying why";
+  EXPECT_EQ(c->bye->reason, protocol::ByeReason::Timeout);
+  EXPECT_LT(Clock::now() - t0, 3s);
+  EXPECT_EQ(counters().clients, 0u);
+}
+
+// A WebSocket session's token opens no UDP stream: its snapshots are on the WebSocket only.
+TEST_F(WsSpectatorTest, ItsTokenOpensNoUdpStream) {
+  start();
+  auto c = spectator();
+  ASSERT_TRUE(c->hello());
+  RawUdp udp;
+  const uint64_t before = drops(counters(), Drop::NotAllowed);
+  const auto& w = *c->welcome;
+  udp.send_to(server_->port(),
+              protocol::write_connect_request(w.session_key, w.session_id, 1, w.token));
+  EXPECT_TRUE(wait_drop(*server_, Drop::NotAllowed, before));
+  EXPECT_FALSE(udp.recv(300ms).has_value()) << "a Challenge went to the UDP address";
+  EXPECT_TRUE(c->receive(3));
+}
+
+TEST_F(WsSpectatorTest, ShutdownSaysByeToWebSockets) {
+  start();
+  auto c = spectator();
+  ASSERT_TRUE(c->hello());
+  ASSERT_TRUE(c->receive(2));
+  publisher_.reset();
+  http_.reset();
+  server_.reset();
+  const auto until = Clock::now() + 3s;
+  while (!c->ws.closed() && Clock::now() < until) c->pump(50ms);
+  EXPECT_TRUE(c->ws.closed());
+  ASSERT_TRUE(c->bye.has_value());
+  EXPECT_EQ(c->bye->reason, protocol::ByeReason::ShuttingDown);
+}
+
+}  // namespace
+}  // namespace throng::test
