@@ -16,7 +16,9 @@ export function helloMessage(name = 'browser') {
 }
 
 export class SpectatorSession {
-  constructor() {
+  // `onDrop(reason, message)`, if given, hears of every dropped message as it happens.
+  constructor({ onDrop = null } = {}) {
+    this.onDrop = onDrop;
     this.welcome = null;  // the Welcome message, once accepted
     this.quant = null;
     this.receiver = null;
@@ -26,7 +28,7 @@ export class SpectatorSession {
     this.mode = null;  // { value, name }
     this.scores = new Map();  // team id → score, this round
     this.stats = null;  // newest ServerStats
-    this.events = [];  // the newest few, for the HUD
+    this.eventLines = [];  // the newest few events worth a line in the HUD
     this.snapshots = 0;
     this.drops = {};  // reason → count, for messages that failed a check
     this.dropped = 0;
@@ -52,6 +54,7 @@ export class SpectatorSession {
     this.drops[reason] = (this.drops[reason] ?? 0) + 1;
     ++this.dropped;
     this.lastError = message;
+    this.onDrop?.(reason, message);
   }
 
   onDatagram(bytes) {
@@ -100,23 +103,36 @@ export class SpectatorSession {
     }
   }
 
+  // The same rules and lines as throng-client's HUD (client/app/hud_counters.cpp): agents and
+  // tracks come and go all the time, so they are not listed.
   onEvent(e) {
+    let line = null;
     switch (e.kind) {
       case EventKind.ModeChange:
-        this.mode = { value: e.value, name: e.text };
+        this.mode = { value: e.value, name: e.text || `mode ${e.value}` };
+        line = `mode: ${this.mode.name}`;
         this.scores.clear();  // §3.5: a new mode or round starts the scores again
         break;
+      case EventKind.Score:
+        // agent_id is the team id for this kind (§3.5).
+        if (e.agentId >= 1 && e.agentId <= 255) this.scores.set(e.agentId, e.value);
+        break;
       case EventKind.RoundStarted:
+        line = `round ${e.value} started`;
         this.scores.clear();
         break;
-      case EventKind.Score:
-        this.scores.set(e.agentId, e.value);
+      case EventKind.RoundEnded:
+        line = e.text ? `round ended: ${e.text}` : 'round ended';
+        break;
+      case EventKind.Notice:
+        line = e.text;
         break;
       default:
         break;
     }
-    this.events.push(e);
-    if (this.events.length > 6) this.events.shift();
+    if (!line) return;
+    this.eventLines.push(line);
+    if (this.eventLines.length > 6) this.eventLines.shift();
   }
 
   // Agents of the newest view by kind name, and in all.

@@ -35,6 +35,8 @@ const page = {
   transform: null,
   drawQueued: false,
   totalDrops: {},  // over every connection of this page
+  warnings: 0,
+  hudRightPx: 0,  // how far right of the canvas's left edge the HUD has reached (device px)
   // Costs, as exponential averages over about 30 snapshots (ms): decoding a whole snapshot
   // (all its parts) and drawing a frame.
   decodeMs: 0,
@@ -53,7 +55,7 @@ function wsUrl() {
 
 function connect() {
   page.retryTimer = null;
-  page.session = new SpectatorSession();
+  page.session = new SpectatorSession({ onDrop });
   page.connection = page.connects === 0 ? 'connecting' : 'reconnecting';
   ++page.connects;
   let ws;
@@ -72,6 +74,12 @@ function connect() {
   updateHud();
 }
 
+function onDrop(reason, message) {
+  page.totalDrops[reason] = (page.totalDrops[reason] ?? 0) + 1;
+  // The first few in the console; a server sending garbage would flood it.
+  if (++page.warnings <= 10) console.warn(`throng: dropped a message (${reason}): ${message}`);
+}
+
 function onMessage(ws, data) {
   if (ws !== page.socket) return;
   const s = page.session;
@@ -79,14 +87,9 @@ function onMessage(ws, data) {
     s.drop('bad_type', 'a text message on the WebSocket');
     return;
   }
-  const before = s.dropped;
   const t0 = performance.now();
   const what = s.handle(new Uint8Array(data));
   page.pendingDecodeMs += performance.now() - t0;
-  if (s.dropped !== before) {
-    for (const [k, v] of Object.entries(s.drops)) page.totalDrops[k] = v;
-    console.warn('throng: dropped a message:', s.lastError);
-  }
   switch (what) {
     case 'welcome':
       page.connection = 'streaming';
@@ -147,11 +150,13 @@ function hex(rgb) {
   return `#${rgb.toString(16).padStart(6, '0')}`;
 }
 
-// World (m, y up) → canvas pixels (y down), the scene's bounds fitted with a margin.
-function fitTransform(scene, w, h) {
+// World (m, y up) → canvas pixels (y down), the scene's bounds fitted with a margin into the
+// canvas right of `left` px.
+function fitTransform(scene, w, h, left = 0) {
   const sx = scene.maxX - scene.minX, sy = scene.maxY - scene.minY;
-  const scale = Math.max(1e-3, Math.min((w - 2 * MARGIN_PX) / sx, (h - 2 * MARGIN_PX) / sy));
-  const ox = (w - scale * sx) / 2, oy = (h - scale * sy) / 2;
+  const aw = w - left;
+  const scale = Math.max(1e-3, Math.min((aw - 2 * MARGIN_PX) / sx, (h - 2 * MARGIN_PX) / sy));
+  const ox = left + (aw - scale * sx) / 2, oy = (h - scale * sy) / 2;
   return {
     scale,
     x: (x) => ox + (x - scene.minX) * scale,
@@ -322,6 +327,20 @@ function shade(color, f) {
   return `rgb(${c(16)}, ${c(8)}, ${c(0)})`;
 }
 
+// Keeps the floor clear of the HUD where that costs at most 15 % of the scale (throng-client
+// does the same). The inset only grows, so the view does not jump as the HUD's text changes.
+const BESIDE_HUD_MIN_SCALE = 0.85;
+function hudInset(scene, w, h) {
+  const dpr = window.devicePixelRatio || 1;
+  const right = Math.ceil(hud.getBoundingClientRect().right * dpr);
+  const full = fitTransform(scene, w, h).scale;
+  if (right > page.hudRightPx && fitTransform(scene, w, h, right).scale >= BESIDE_HUD_MIN_SCALE * full) {
+    page.hudRightPx = right;
+  }
+  const inset = page.hudRightPx;
+  return fitTransform(scene, w, h, inset).scale >= BESIDE_HUD_MIN_SCALE * full ? inset : 0;
+}
+
 function draw() {
   const t0 = performance.now();
   resizeCanvas();
@@ -330,7 +349,7 @@ function draw() {
   ctx.fillRect(0, 0, w, h);
   const s = page.session;
   if (!s?.welcome) return;
-  const t = fitTransform(s.welcome.scene, w, h);
+  const t = fitTransform(s.welcome.scene, w, h, hudInset(s.welcome.scene, w, h));
   page.transform = t;
   drawPlan(s.welcome.scene, t);
   if (s.view) drawAgents(s, s.view, t);
@@ -364,6 +383,7 @@ function updateHud() {
       (age === null ? '' : `, age ${Math.round(age)} ms`));
     lines.push(`decode ${page.decodeMs.toFixed(2)} ms, draw ${page.drawMs.toFixed(2)} ms`);
     if (s.dropped) lines.push(`dropped: ${s.dropped}`);
+    for (const l of s.eventLines) lines.push(`· ${l}`);
   }
   hud.textContent = lines.join('\n');
 }

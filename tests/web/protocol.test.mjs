@@ -306,6 +306,11 @@ test('events set the mode and the scores; a new round starts them again', () => 
   assert.deepEqual([...session.scores], [[2, 5], [1, 3]]);
   session.handle(event(P.EventKind.RoundStarted, 0, 2, ''));
   assert.equal(session.scores.size, 0);
+  session.handle(event(P.EventKind.Score, 0, 9, 'no team'));  // team 0 is none: ignored
+  session.handle(event(P.EventKind.AgentAppeared, 7, 0, ''));  // counted, not listed
+  session.handle(event(P.EventKind.ModeChange, 0, 2, ''));
+  assert.equal(session.scores.size, 0);
+  assert.deepEqual(session.eventLines, ['mode: herding', 'round 2 started', 'mode: mode 2']);
   assert.equal(session.dropped, 0);
 });
 
