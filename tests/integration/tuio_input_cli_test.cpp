@@ -3,7 +3,8 @@
 // transform gives, which the same server's TUIO output (--tuio, received by liblo) and /metrics
 // show; a cursor that leaves the alive list is no longer tracked; malformed datagrams, other
 // profiles and lone messages are dropped and counted on /metrics while the good ones keep
-// working. Also TUIO 2.0 output (--tuio-version 2) decoded by liblo, and start-up errors.
+// working. Also TUIO 2.0 output (--tuio-version 2) and people as 2Dblb (--tuio-blobs) decoded
+// by liblo, and start-up errors.
 
 #include <algorithm>
 #include <chrono>
@@ -278,6 +279,30 @@ TEST_F(TuioInputCliTest, SendsTuio2ThatLibloDecodes) {
   }
   EXPECT_GE(frames, 2u);  // a person standing still: the first frame, then once a second
   EXPECT_GT(pointers, 0u);
+}
+
+TEST_F(TuioInputCliTest, PeopleAsBlobsCarryTheirSize) {
+  OscReceiver rx;
+  ASSERT_TRUE(start({"--tuio", "127.0.0.1:" + std::to_string(rx.port()), "--tuio-blobs"}));
+  EXPECT_NE(logs().find("people as /tuio/2Dblb"), std::string::npos) << logs();
+  Tracker tracker(in_port_);
+  ASSERT_TRUE(send_until(tracker, {{4, 0.5f, 0.5f}}, tracked_is(1))) << logs();
+  const auto got = rx.drain(300ms, 3s);
+  server_->send_signal(SIGINT);
+  (void)server_->wait(30s);
+  size_t sets = 0;
+  for (const OscDatagram& d : got) {
+    ASSERT_TRUE(d.decoded);
+    for (const auto& m : d.messages) {
+      if (m.path == "/tuio/2Dcur") ADD_FAILURE() << "a cursor, not a blob";
+      if (m.path != "/tuio/2Dblb" || m.s(0) != "set") continue;
+      ASSERT_EQ(m.types, "sifffffffffff");
+      EXPECT_FLOAT_EQ(m.f(5), 0.6f / 20.0f);  // the default tracked radius, 0.3 m, over 20 m
+      EXPECT_FLOAT_EQ(m.f(6), 0.6f / 10.0f);
+      ++sets;
+    }
+  }
+  EXPECT_GT(sets, 0u);
 }
 
 TEST_F(TuioInputCliTest, BadInputSettingsStopTheStart) {
