@@ -4,7 +4,7 @@
 // docs/render.md "The look"). window.throngState says what the page knows, for tests and for
 // people with the console open.
 
-import { Flag, WireKind } from './throng-protocol.mjs';
+import { Flag, WireKind, encodeBye, wsControl } from './throng-protocol.mjs';
 import { KIND_NAMES, SpectatorSession, helloMessage } from './spectator-session.mjs';
 
 const COLORS = {
@@ -425,6 +425,13 @@ window.throngState = {
 };
 
 window.addEventListener('resize', queueDraw);
+// A page that goes away says goodbye (SPEC §11.3), so the server logs a normal end rather than
+// a lost connection.
+window.addEventListener('pagehide', () => {
+  if (page.socket?.readyState === WebSocket.OPEN) {
+    page.socket.send(wsControl(encodeBye({ text: 'page closed' })));
+  }
+});
 // The HUD's snapshot age changes with time, not only with snapshots.
 setInterval(updateHud, 500);
 connect();
