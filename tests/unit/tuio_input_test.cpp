@@ -238,6 +238,12 @@ TEST(TuioInput, CursorsLandOnTheFloorAndLeaveWithAlive) {
   EXPECT_EQ(s.sequence, 2u);
   EXPECT_EQ(d.counters().bundles, 2u);
 
+  // A speed that is a float but no floor speed (beyond float once scaled): not placed.
+  ASSERT_FALSE(d.receive("10.0.0.5:4000", cur_bundle({{7, 0.25f, 0.25f, -1.7e38f, 0.0f}}, 3), 1.1));
+  EXPECT_TRUE(s.cursors.empty());
+  ASSERT_FALSE(d.receive("10.0.0.5:4000", cur_bundle({{7, 0.25f, 0.25f}}, 4), 1.1));
+  ASSERT_EQ(s.cursors.size(), 1u);
+
   // The same source name from another port is another source.
   ASSERT_FALSE(d.receive("10.0.0.5:4001", cur_bundle({{1, 0.5f, 0.5f}}, 1), 1.2));
   EXPECT_EQ(d.sources().size(), 2u);

@@ -206,8 +206,12 @@ std::optional<InputDrop> InputDecoder::apply(std::string_view sender, double now
         !config_.transform.map_velocity(raw.u, raw.v, raw.du, raw.dv, vx, vy)) {
       continue;  // off to infinity under this homography: not on the floor
     }
-    out.cursors.push_back(FloorCursor{id, static_cast<float>(x), static_cast<float>(y),
-                                      static_cast<float>(vx), static_cast<float>(vy)});
+    const FloorCursor c{id, static_cast<float>(x), static_cast<float>(y), static_cast<float>(vx),
+                        static_cast<float>(vy)};
+    // Finite doubles can still be beyond float (a speed of 1e38 TUIO units times the floor's
+    // width): such a cursor is nowhere on the floor either.
+    if (!finite(c.x) || !finite(c.y) || !finite(c.vx) || !finite(c.vy)) continue;
+    out.cursors.push_back(c);
   }
   return std::nullopt;
 }
