@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <memory>
@@ -167,6 +168,58 @@ TEST_F(WsSpectatorTest, BandwidthBudgetHolds) {
   EXPECT_EQ(c->decode_failures, 0u);
   EXPECT_GT(counters().budget_skips + counters().per_client_views, 0u)
       << "the budget never came into play";
+}
+
+// WebSocket and UDP spectators in step sit on the same baselines, so a frame costs one
+// encode however many watch, by either transport.
+TEST_F(WsSpectatorTest, WebSocketAndUdpSpectatorsShareEncodes) {
+  start();
+  std::vector<std::unique_ptr<StreamingClient>> udp;
+  for (int i = 0; i < 4; ++i) {
+    udp.push_back(std::make_unique<StreamingClient>(server_->port(), quant_));
+    ASSERT_TRUE(udp.back()->ok());
+  }
+  constexpr int kWs = 8;
+  std::atomic<bool> stop{false};
+  std::atomic<uint64_t> ws_snapshots{0}, ws_failures{0};
+  std::vector<std::thread> readers;
+  std::atomic<int> welcomed{0};
+  for (int i = 0; i < kWs; ++i) {
+    readers.emplace_back([&] {
+      WsSpectator c(ws_port(), quant_);
+      if (!c.hello()) return;
+      ++welcomed;
+      uint64_t seen = 0;
+      while (!stop && !c.ws.closed()) {
+        c.pump(20ms);
+        ws_snapshots += c.snapshots - seen;
+        seen = c.snapshots;
+      }
+      ws_failures += c.decode_failures;
+    });
+  }
+  EXPECT_TRUE(eventually([&] { return welcomed == kWs; }, 5000ms));
+  std::this_thread::sleep_for(1s);  // everyone past the first full snapshot
+  const net::Counters a = counters();
+  const uint64_t ws_a = ws_snapshots;
+  std::this_thread::sleep_for(2s);
+  const net::Counters b = counters();
+  const uint64_t ws_b = ws_snapshots;
+  stop = true;
+  for (auto& t : readers) t.join();
+  const double frames = static_cast<double>(b.snapshot_ticks - a.snapshot_ticks);
+  const double encodes = static_cast<double>(b.encodes - a.encodes);
+  std::printf(
+      "%d ws + %zu udp spectators: %.0f frames, %.2f encodes per frame, %.0f cache hits, "
+      "%.3f ms network thread per frame\n",
+      kWs, udp.size(), frames, encodes / frames,
+      static_cast<double>(b.encode_cache_hits - a.encode_cache_hits),
+      (b.snapshot_tick_ms - a.snapshot_tick_ms) / frames);
+  ASSERT_GT(frames, 30.0);
+  EXPECT_LE(encodes / frames, 1.5) << "clients on different baselines";
+  EXPECT_GE(static_cast<double>(ws_b - ws_a), 0.8 * kWs * frames) << "the WebSockets fell behind";
+  EXPECT_EQ(ws_failures.load(), 0u);
+  for (auto& u : udp) EXPECT_TRUE(u->receives(3));
 }
 
 TEST_F(WsSpectatorTest, MaxClientsCountsWebSocketAndUdpTogether) {
