@@ -159,9 +159,13 @@ TEST_F(WsSpectatorTest, BandwidthBudgetHolds) {
   const double allowed =
       config.budget_bps * (seconds + 0.5) + 8.0 * static_cast<double>(c->largest_snapshot_bytes);
   EXPECT_LE(bits, allowed) << bits / seconds << " bit/s over " << seconds << " s";
-  std::printf("budget %u bit/s: received %.0f bit/s over %.1f s, %llu snapshots\n",
-              config.budget_bps, bits / seconds, seconds,
-              static_cast<unsigned long long>(c->snapshots - snaps0));
+  std::printf(
+      "budget %u bit/s: received %.0f bit/s over %.1f s, %llu snapshots (own views %llu, "
+      "budget skips %llu)\n",
+      config.budget_bps, bits / seconds, seconds,
+      static_cast<unsigned long long>(c->snapshots - snaps0),
+      static_cast<unsigned long long>(counters().per_client_views),
+      static_cast<unsigned long long>(counters().budget_skips));
   // And the budget is what limits it: the client still gets a useful stream.
   EXPECT_GE(bits / seconds, 0.5 * config.budget_bps);
   EXPECT_GE(c->snapshots - snaps0, 10u);
