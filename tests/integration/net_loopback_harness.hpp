@@ -52,6 +52,7 @@ public:
     bool encrypt = false;
     uint32_t budget_bps = 2'000'000;  // per client
     uint32_t max_clients = 2000;
+    uint16_t first_snapshot_seq = 0;
   };
 
   // Null (and `error` set) if the world or the server cannot start.
@@ -68,6 +69,7 @@ public:
     cfg.encrypt = o.encrypt;
     cfg.budget_bps = o.budget_bps;
     cfg.max_clients = o.max_clients;
+    cfg.first_snapshot_seq = o.first_snapshot_seq;
     auto server = net::Server::start(cfg, net::describe_scene(s->world_.scene()), s->quant_);
     if (!server) {
       error = server.error().message;

@@ -119,6 +119,29 @@ TEST(NetLoopback, HeaderOnlyClientsAckAndKeepStreamingDeltas) {
   EXPECT_EQ(s.state(), ConnectionState::Stopped);
 }
 
+// Snapshot seqs wrap at 2^16, and 0xFFFF is skipped since it names no baseline: a client
+// streams deltas straight across the wrap, none dropped, none missed, no second full one.
+TEST(NetLoopback, DeltasCrossTheSequenceWrap) {
+  std::string error;
+  SimServer::Options o;
+  o.first_snapshot_seq = 0xFFFF - 40;
+  auto server = SimServer::start(o, error);
+  ASSERT_TRUE(server) << error;
+  IoThread io;
+  Session s(io.io(), config_for(server->port()));
+  s.start();
+  ASSERT_TRUE(wait_until([&] { return s.stats().snapshots >= 90; }, 15s)) << s.reason();
+  const auto stats = s.stats();
+  EXPECT_EQ(stats.decode_errors, 0u);
+  EXPECT_EQ(stats.snapshots_missed, 0u);
+  EXPECT_EQ(stats.full_snapshots, 1u);
+  const auto view = s.latest_view();
+  ASSERT_TRUE(view);
+  expect_converged(*server, *view, "after the wrap");
+  s.stop();
+  io.stop();
+}
+
 TEST(NetLoopback, APlayerGetsItsLeaderAndSteersIt) {
   std::string error;
   // A thin crowd: with 200 agents crossing the yard the leader's random spawn point sometimes

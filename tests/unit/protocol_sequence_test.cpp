@@ -20,6 +20,22 @@ TEST(Sequence, NewerAcrossTheWrap) {
   EXPECT_FALSE(seq_newer(0x8000, 0));
 }
 
+// Counting the seqs a sender used, one at a time and skipping 0xFFFF, gives the same span.
+TEST(Sequence, SnapshotSeqsBetweenSkipsTheUnusedSeq) {
+  EXPECT_EQ(snapshot_seqs_between(6, 5), 1);
+  EXPECT_EQ(snapshot_seqs_between(0xFFFE, 0xFFFD), 1);
+  EXPECT_EQ(snapshot_seqs_between(0, 0xFFFE), 1);
+  EXPECT_EQ(snapshot_seqs_between(0, 0xFFFF), 1);  // a peer that did use 0xFFFF
+  for (uint32_t older = 0xFF00; older < 0x10010; ++older) {
+    auto seq = static_cast<uint16_t>(older);
+    if (seq == 0xFFFF) continue;
+    for (uint16_t steps = 1; steps <= 40; ++steps) {
+      seq = seq == 0xFFFE ? 0 : static_cast<uint16_t>(seq + 1);
+      EXPECT_EQ(snapshot_seqs_between(seq, static_cast<uint16_t>(older)), steps) << older;
+    }
+  }
+}
+
 // Reference: the set of received sequence numbers, checked against ack/bits after every step.
 TEST(Sequence, AckStateMatchesTheSetOfReceivedNumbers) {
   std::mt19937 rng(3);

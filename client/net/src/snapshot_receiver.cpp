@@ -27,7 +27,7 @@ void SnapshotReceiver::note_seen(uint16_t seq) {
     highest_seen_ = seq;
     ++c_.expected;
   } else if (seq_newer(seq, highest_seen_)) {
-    c_.expected += static_cast<uint16_t>(seq - highest_seen_);
+    c_.expected += protocol::snapshot_seqs_between(seq, highest_seen_);
     highest_seen_ = seq;
   }
 }

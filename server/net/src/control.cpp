@@ -175,6 +175,8 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
   w.session_key = tokens->session_key(w.token);
   w.scene = scene;
   s->key = w.session_key;
+  s->next_seq =
+      config.first_snapshot_seq == protocol::kNoBaselineSeq ? 0 : config.first_snapshot_seq;
 
   if (c->websocket()) {
     // No UDP handshake: the connection is the stream, and snapshots flow from the next frame.

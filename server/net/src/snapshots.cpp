@@ -290,7 +290,10 @@ bool Server::Impl::send_snapshot(detail::Session& s, const Frame& frame,
 void Server::Impl::transmit(detail::Session& s, const protocol::EncodedSnapshot& enc,
                             const detail::SentSnapshot* base, const Frame& frame, bool shared,
                             detail::DatagramBatch& batch) {
-  const uint16_t seq = s.next_seq++;
+  // 0xFFFF names no baseline (§4.6), so it is never a snapshot's seq: a snapshot coded
+  // against one would read as full and be dropped (SPEC.md §6.1).
+  const uint16_t seq = s.next_seq;
+  s.next_seq = seq == protocol::kNoBaselineSeq - 1 ? 0 : static_cast<uint16_t>(seq + 1);
   size_t bytes = 0;
   protocol::SnapshotPacketHeader first;
   first.session_id = s.id;

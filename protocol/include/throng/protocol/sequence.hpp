@@ -11,6 +11,15 @@ constexpr bool seq_newer(uint16_t a, uint16_t b) {
   return a != b && static_cast<uint16_t>(a - b) < 0x8000u;
 }
 
+// How many snapshot seqs follow `older` up to and including `newer` (newer is seq_newer than
+// older). 0xFFFF is never a snapshot's seq (SPEC.md §6.1), so a span across it holds one less.
+constexpr uint16_t snapshot_seqs_between(uint16_t newer, uint16_t older) {
+  const auto span = static_cast<uint16_t>(newer - older);
+  const auto to_unused = static_cast<uint16_t>(0xFFFFu - older);  // 0xFFFF is older + this
+  const bool crosses_unused = to_unused >= 1 && to_unused <= span;
+  return crosses_unused ? static_cast<uint16_t>(span - 1) : span;
+}
+
 // Receiver side: the newest sequence received and a bitfield of the 32 before it (bit n set:
 // ack - 1 - n received).
 class AckState {

@@ -43,6 +43,9 @@ struct ServerConfig {
   double handshake_timeout_s = 10.0;  // Welcome → UDP handshake complete
   double stats_interval_s = 1.0;      // ServerStats to every client
   uint32_t baseline_window = 32;      // snapshots kept per client (Quake III keeps 32)
+  // Each session's first snapshot seq. Only tests change it, to cross the u16 wrap (and the
+  // seq 0xFFFF that is never used, SPEC.md §6.1) in seconds rather than 36 minutes.
+  uint16_t first_snapshot_seq = 0;
 };
 
 // One simulated tick's world, quantized, from the simulation thread.
