@@ -108,6 +108,10 @@ private:
     const unsigned version = request.version();
     const bool keep_alive = request.keep_alive();
     const bool head = request.method() == http::verb::head;
+    if (request.method() != http::verb::get && !head) {
+      server_.bad_methods.fetch_add(1, std::memory_order_relaxed);
+      return respond(405, "method not allowed\n", keep_alive, false, version, true);
+    }
     if (const auto up = upgrade_route(request); up != server_.upgrade_routes.end()) {
       if (!beast::websocket::is_upgrade(request)) {
         return respond(426, "this path takes a WebSocket upgrade\n", keep_alive, head, version,
@@ -119,10 +123,6 @@ private:
                        version);
       }
       return hand_over(up->second);
-    }
-    if (request.method() != http::verb::get && !head) {
-      server_.bad_methods.fetch_add(1, std::memory_order_relaxed);
-      return respond(405, "method not allowed\n", keep_alive, false, version, true);
     }
     const auto raw_target = request.target();
     const std::string_view target{raw_target.data(), raw_target.size()};
