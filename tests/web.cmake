@@ -10,7 +10,9 @@ throng_test(throng_web_assets_tests LABEL unit
 
 # Writes the vectors the Node tests read; see web/web_vectors.cpp.
 add_executable(throng-web-vectors web/web_vectors.cpp)
-target_link_libraries(throng-web-vectors PRIVATE throng::protocol nlohmann_json::nlohmann_json)
+target_link_libraries(throng-web-vectors PRIVATE throng::protocol throng::client_net
+                                                 nlohmann_json::nlohmann_json)
+target_include_directories(throng-web-vectors PRIVATE ${PROJECT_SOURCE_DIR}/client/net/src)
 throng_target_defaults(throng-web-vectors)
 
 find_program(THRONG_NODE NAMES node nodejs)
@@ -37,7 +39,7 @@ else()
     add_test(NAME WebSpectatorBrowser
              COMMAND ${THRONG_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/browser.test.mjs)
     set_tests_properties(WebSpectatorBrowser PROPERTIES
-      LABELS integration TIMEOUT 180 RUN_SERIAL ON
+      LABELS integration TIMEOUT 180 RESOURCE_LOCK chromium
       ENVIRONMENT "THRONG_SERVER_EXE=$<TARGET_FILE:throng-server>;THRONG_BOTS_EXE=$<TARGET_FILE:throng-bots>;THRONG_CHROMIUM=${THRONG_CHROMIUM};THRONG_CHROMEDRIVER=${THRONG_CHROMEDRIVER};THRONG_WEB_SCENE=${CMAKE_CURRENT_SOURCE_DIR}/web/spectator_scene.json")
   endif()
 endif()

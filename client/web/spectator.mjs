@@ -5,7 +5,7 @@
 // people with the console open.
 
 import { Flag, WireKind, encodeBye, wsControl } from './throng-protocol.mjs';
-import { KIND_NAMES, SpectatorSession, helloMessage } from './spectator-session.mjs';
+import { KIND_NAMES, SpectatorSession, helloMessage, wsUrlFor } from './spectator-session.mjs';
 
 const COLORS = {
   background: '#0E1014', floor: '#262B33', grid: '#2F353F', bounds: '#7A8594', wall: '#D8D2C4',
@@ -17,6 +17,7 @@ const MIN_RADIUS_PX = 2.5;
 const MARGIN_PX = 12;
 // Reconnect: 0.25 s doubling to 5 s, jittered by ±20 % (throng-client's schedule).
 const BACKOFF_FIRST_S = 0.25, BACKOFF_MAX_S = 5;
+const STREAMING_SNAPSHOTS = 30;  // about a second of snapshots: the connection works
 
 const canvas = document.getElementById('view');
 const ctx = canvas.getContext('2d', { alpha: false });
@@ -35,6 +36,9 @@ const page = {
   transform: null,
   drawQueued: false,
   totalDrops: {},  // over every connection of this page
+  // Connections the page ended itself, by why (spectator-session.mjs `restart`): a broken
+  // snapshot stream, a silent server, a Welcome of no use.
+  restarts: { stream: 0, silent: 0, welcome: 0 },
   warnings: 0,
   hudRightPx: 0,  // how far right of the canvas's left edge the HUD has reached (device px)
   // Costs, as exponential averages over about 30 snapshots (ms): decoding a whole snapshot
@@ -48,10 +52,8 @@ const average = (old, v) => (old === 0 ? v : old + (v - old) * AVERAGE);
 
 // ---- Connection ---------------------------------------------------------------------------
 
-function wsUrl() {
-  const scheme = location.protocol === 'https:' ? 'wss:' : 'ws:';
-  return `${scheme}//${location.host}/ws`;
-}
+// Relative to the page, so a reverse proxy may serve it under a path prefix.
+const wsUrl = () => wsUrlFor(location.href);
 
 function connect() {
   page.retryTimer = null;
@@ -71,7 +73,6 @@ function connect() {
   ws.onopen = () => ws.send(helloMessage('browser'));
   ws.onmessage = (e) => onMessage(ws, e.data);
   ws.onclose = (e) => onClose(ws, e);
-  updateHud();
 }
 
 function onDrop(reason, message) {
@@ -93,10 +94,13 @@ function onMessage(ws, data) {
   switch (what) {
     case 'welcome':
       page.connection = 'streaming';
-      page.backoffS = BACKOFF_FIRST_S;  // a server that answers resets the schedule
       showError('');
+      queueDraw();  // the floor plan, before any snapshot
       break;
     case 'snapshot':
+      // A connection that streams resets the schedule; one the page keeps restarting (a stream
+      // that breaks at once) backs off like a server that is down.
+      if (s.snapshots === STREAMING_SNAPSHOTS) page.backoffS = BACKOFF_FIRST_S;
       page.decodeMs = average(page.decodeMs, page.pendingDecodeMs);
       page.pendingDecodeMs = 0;
       page.lastSnapshotMs = performance.now();
@@ -109,10 +113,35 @@ function onMessage(ws, data) {
     case 'bye':
       showError(`the server said goodbye (${s.bye.reasonName})${s.bye.text ? ': ' + s.bye.text : ''}`);
       break;
+    case 'restart':
+      restart(ws);
+      break;
     default:
       break;
   }
-  updateHud();
+}
+
+// Ends a connection the session has given up on (a broken stream, a silent server, a useless
+// Welcome) and starts a fresh one on the usual schedule; a fresh session begins with a full
+// snapshot. The old socket is let go at once: over half-open TCP its close would not finish.
+function restart(ws) {
+  const r = page.session.restart;
+  ++page.restarts[r.kind];
+  console.warn(`throng: ${r.message}`);
+  showError(r.message);
+  page.socket = null;
+  if (ws.readyState === WebSocket.OPEN) {
+    ws.send(wsControl(encodeBye({ text: `restarting: ${r.kind}` })));
+  }
+  ws.close();
+  page.connection = 'reconnecting';
+  scheduleReconnect();
+}
+
+// Silence is noticed by the clock, not by a message.
+function checkSilence() {
+  const ws = page.socket;
+  if (ws && page.session.check() === 'restart') restart(ws);
 }
 
 function onClose(ws, e) {
@@ -123,14 +152,12 @@ function onClose(ws, e) {
   // may, so those retry at the slowest pace.
   if (s.rejected && s.rejected.code === 0) {
     page.connection = 'refused';
-    updateHud();
     return;
   }
   if (s.rejected) page.backoffS = BACKOFF_MAX_S;
   else if (!s.bye) showError(`connection closed (${e.code}${e.reason ? ' ' + e.reason : ''})`);
   page.connection = s.rejected ? 'refused' : 'reconnecting';
   scheduleReconnect();
-  updateHud();
 }
 
 function scheduleReconnect() {
@@ -348,6 +375,7 @@ function draw() {
   ctx.fillStyle = COLORS.background;
   ctx.fillRect(0, 0, w, h);
   const s = page.session;
+  updateHud();
   if (!s?.welcome) return;
   const t = fitTransform(s.welcome.scene, w, h, hudInset(s.welcome.scene, w, h));
   page.transform = t;
@@ -358,6 +386,10 @@ function draw() {
 }
 
 // ---- HUD and state ------------------------------------------------------------------------
+
+// The HUD is text set from draw() (once per frame that shows a snapshot) and from a timer, not
+// per message: a snapshot arrives in many parts and events, and the text need not keep up with
+// each.
 
 function snapshotAgeMs() {
   const v = page.session?.view;
@@ -383,6 +415,10 @@ function updateHud() {
       (age === null ? '' : `, age ${Math.round(age)} ms`));
     lines.push(`decode ${page.decodeMs.toFixed(2)} ms, draw ${page.drawMs.toFixed(2)} ms`);
     if (s.dropped) lines.push(`dropped: ${s.dropped}`);
+  }
+  const restarts = Object.entries(page.restarts).filter(([, n]) => n > 0);
+  if (restarts.length) lines.push(`restarted: ${restarts.map(([k, n]) => `${k} ${n}`).join(', ')}`);
+  if (s?.welcome) {
     for (const l of s.eventLines) lines.push(`· ${l}`);
   }
   hud.textContent = lines.join('\n');
@@ -402,6 +438,7 @@ window.throngState = {
   get mode() { return page.session?.mode?.name ?? null; },
   get scores() { return Object.fromEntries(page.session?.scores ?? []); },
   get drops() { return { ...page.totalDrops }; },
+  get restarts() { return { ...page.restarts }; },
   get lastError() { return page.session?.lastError ?? null; },
   get rejected() { return page.session?.rejected ?? null; },
   get scene() { return page.session?.welcome?.scene.name ?? null; },
@@ -432,7 +469,8 @@ window.addEventListener('pagehide', () => {
     page.socket.send(wsControl(encodeBye({ text: 'page closed' })));
   }
 });
-// The HUD's snapshot age changes with time, not only with snapshots.
+// The HUD's snapshot age and the connection state change with time, not only with snapshots.
 setInterval(updateHud, 500);
+setInterval(checkSilence, 500);
 connect();
 draw();

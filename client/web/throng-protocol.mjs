@@ -910,13 +910,13 @@ export class SnapshotReceiver {
   onDatagram(bytes) {
     const h = parseSnapshotDatagram(bytes, this.sessionId);
     const ph = parsePartHeader(h.part);
-    // The part's baseline_tick says whether there is a baseline. 0xFFFF in the datagram means
-    // none, but it is also a sequence number like any other: a server whose seq wrapped codes
-    // against snapshot 65535 and writes 0xFFFF (server/net snapshots.cpp). So a part that names
-    // a baseline tick looks up seq 0xFFFF too; only a full part under a named seq is wrong.
+    // The datagram's baseline_seq and the part's baseline_tick must tell the same story:
+    // baseline_seq 0xFFFF is "none" and never a snapshot's seq (SPEC §6.1), so it goes with a
+    // full part only (as client/net's snapshot_receiver.cpp rules).
     const full = ph.baselineTick === NO_TICK;
-    if (full && h.baselineSeq !== NO_BASELINE_SEQ) {
-      fail('bad_value', 'a full part in a datagram that names a baseline');
+    if (full !== (h.baselineSeq === NO_BASELINE_SEQ)) {
+      fail('bad_value', full ? 'a full part in a datagram that names a baseline'
+        : 'a delta part in a datagram whose baseline_seq is 0xFFFF (none)');
     }
     let p = this.pending.get(h.seq);
     if (!p) {

@@ -9,7 +9,9 @@ import { readFileSync } from 'node:fs';
 import { test } from 'node:test';
 
 import * as P from '../../client/web/throng-protocol.mjs';
-import { SpectatorSession, helloMessage } from '../../client/web/spectator-session.mjs';
+import {
+  FAILED_SNAPSHOTS_IN_ROW, SILENCE_MS, SpectatorSession, helloMessage, wsUrlFor,
+} from '../../client/web/spectator-session.mjs';
 
 const vectorsPath = process.env.THRONG_WEB_VECTORS;
 assert.ok(vectorsPath, 'THRONG_WEB_VECTORS names the file throng-web-vectors wrote');
@@ -204,12 +206,42 @@ test('snapshot streams decode to the views the C++ encoder says every decoder re
       if (!d.complete.full) ++deltas;
       if (d.complete.parts > 1) ++multiPart;
     }
+    // Seqs wrap as the server's do: past 0xFFFE straight to 0, never 0xFFFF (SPEC §6.1).
+    const seqs = s.datagrams.filter((d) => d.complete).map((d) => d.complete.seq);
+    assert.ok(!seqs.includes(0xffff), `${s.name}: seq 0xFFFF used`);
+    const wrap = seqs.indexOf(0xfffe);
+    assert.ok(wrap >= 0 && seqs[wrap + 1] === 0, `${s.name}: the seqs cross the wrap`);
     // What the stream is meant to cover, so a generator change cannot quietly thin it out.
     assert.ok(completed >= 20 && deltas >= completed / 2, `${s.name}: ${completed} / ${deltas}`);
     assert.deepEqual([...kinds].sort(), [0, 1, 2]);
     assert.deepEqual([...flags].sort(), [1, 2, 4, 8]);
     assert.ok(teams.size >= 4);
     if (s.name === 'hall') assert.ok(multiPart >= completed / 2);
+  }
+});
+
+// The Snapshot datagram's seq and baseline_seq (§4.6: type u8, session u32, packet u64, then
+// seq u16, baseline_seq u16).
+const seqOf = (b) => b[13] | (b[14] << 8);
+const baselineSeqOf = (b) => b[15] | (b[16] << 8);
+
+test('baseline_seq 0xFFFF names no baseline: a delta under it is refused as client/net does', () => {
+  for (const s of V.streams) {
+    const none = s.baselineNone;
+    assert.ok(none, `${s.name} has the vector`);
+    assert.equal(none.completed, false);
+    assert.equal(none.error, 'bad_value', 'client/net refuses it');
+    const w = welcomeOf(s);
+    const rx = new P.SnapshotReceiver(new P.Quantization(w.scene, w.tickRate), s.sessionId);
+    // The receiver holds every view the real delta could need, its own baseline included.
+    for (const d of s.datagrams.slice(0, none.afterDatagram)) rx.onDatagram(bytes(d.hex));
+    const b = bytes(none.hex);
+    assert.equal(baselineSeqOf(b), 0xffff);
+    assert.deepEqual(verdict(() => rx.onDatagram(b)), { error: none.error });
+    // The same datagram naming its real baseline decodes.
+    assert.ok(baselineSeqOf(bytes(s.datagrams[none.afterDatagram].hex)) !== 0xffff);
+    assert.equal(verdict(() => rx.onDatagram(bytes(s.datagrams[none.afterDatagram].hex))).error,
+      undefined);
   }
 });
 
@@ -226,7 +258,9 @@ test('a spectator session over the WebSocket envelope: Welcome, then snapshots',
       }
     }
     assert.equal(session.dropped, 0, session.lastError);
+    assert.equal(session.restart, null);
     const c = session.counts();
+    assert.equal(session.counts(), c, 'counted once per view');
     assert.equal(c.total, last.agents.length);
     for (const [kind, name] of [[0, 'virtual'], [1, 'tracked'], [2, 'remote']]) {
       assert.equal(c.byKind[name], last.agents.filter((a) => a[6] === kind).length);
@@ -253,6 +287,9 @@ test('bad messages are dropped and counted; the session keeps going', () => {
   assert.deepEqual(session.drops,
     { unknown_session: 2, truncated: 1, bad_channel: 1, no_baseline: 1 });
   assert.equal(session.dropped, 5);
+  // Two snapshot datagrams failed in a row: the page would start a new session; this one still
+  // decodes what it is given.
+  assert.equal(session.restart?.kind, 'stream');
   // And the stream still decodes from its start.
   let snapshots = 0;
   for (const d of s.datagrams) if (session.handle(Uint8Array.of(2, ...bytes(d.hex))) === 'snapshot') ++snapshots;
@@ -325,4 +362,153 @@ test('a refusal is kept for the page to show: code, its name and the reason', ()
     f.expect.message.reason === P.ByeReason.SlowReader);
   assert.equal(session.handle(P.wsControl(bytes(bye.hex))), 'bye');
   assert.deepEqual(session.bye, { reason: 4, reasonName: 'slow reader', text: 'too slow' });
+});
+
+// ---- When the page gives a connection up -------------------------------------------------
+
+const datagramMsg = (d) => Uint8Array.of(P.Channel.Datagram, ...bytes(d.hex));
+
+// The stream's snapshots: for each, its datagrams' indices and seqs.
+function snapshotsOf(s) {
+  const out = [];
+  let first = 0;
+  s.datagrams.forEach((d, i) => {
+    if (!d.complete) return;
+    out.push({ from: first, to: i, seq: d.complete.seq,
+      baselineSeq: baselineSeqOf(bytes(d.hex)) });
+    first = i + 1;
+  });
+  return out;
+}
+
+// The first snapshot k (not the stream's first) whose successor is coded against it.
+function neededSnapshot(s) {
+  const snaps = snapshotsOf(s);
+  const k = snaps.findIndex((x, i) => i > 0 && snaps[i + 1]?.baselineSeq === x.seq);
+  assert.ok(k > 0, `${s.name} has a snapshot the next one needs`);
+  return { snaps, k };
+}
+
+// Feeds the stream, `change(i, d)` deciding what each datagram becomes (null: never arrives);
+// returns what the session made of it.
+function feed(s, change) {
+  const session = new SpectatorSession();
+  assert.equal(session.handle(P.wsControl(bytes(s.welcome))), 'welcome');
+  const results = [];
+  s.datagrams.forEach((d, i) => {
+    const m = change(i, datagramMsg(d));
+    if (m) results.push({ i, what: session.handle(m) });
+  });
+  return { session, results };
+}
+
+test('a snapshot lost on the way leaves later deltas without a baseline: the session restarts', () => {
+  for (const s of V.streams) {
+    const { snaps, k } = neededSnapshot(s);
+    const lost = snaps[k];
+    const { session, results } = feed(s, (i, m) => (i >= lost.from && i <= lost.to ? null : m));
+    const restarts = results.filter((r) => r.what === 'restart');
+    assert.equal(restarts.length, 1, `${s.name}: asked once`);
+    assert.equal(session.restart.kind, 'stream');
+    assert.match(session.restart.message, /no_baseline/);
+    // At the next snapshot's first datagram: the stall is noticed at once, not after a while.
+    assert.equal(restarts[0].i, snaps[k + 1].from, s.name);
+    assert.ok(session.drops.no_baseline >= 1);
+  }
+});
+
+test('a snapshot the page fails to decode: the session restarts', () => {
+  for (const s of V.streams) {
+    const { snaps, k } = neededSnapshot(s);
+    const bad = snaps[k].to;  // its last part, cut short
+    const { session, results } = feed(s, (i, m) => (i === bad ? m.subarray(0, m.length - 6) : m));
+    assert.equal(results.find((r) => r.i === bad).what, null, 'the cut part is dropped');
+    assert.ok(session.dropped >= 1);
+    const first = results.find((r) => r.what === 'restart');
+    assert.equal(first?.i, snaps[k + 1].from, `${s.name}: the cut part is ${bad}`);
+    assert.equal(session.restart.kind, 'stream');
+  }
+});
+
+test('one bad datagram the stream does not need is dropped; no restart', () => {
+  for (const s of V.streams) {
+    const other = bytes(s.datagrams[3].hex);
+    other[1] ^= 1;  // another session's: FAILED_SNAPSHOTS_IN_ROW - 1 of them do no harm
+    assert.equal(FAILED_SNAPSHOTS_IN_ROW, 2);
+    const session = new SpectatorSession();
+    session.handle(P.wsControl(bytes(s.welcome)));
+    let snapshots = 0;
+    s.datagrams.forEach((d, i) => {
+      if (i === 5) assert.equal(session.handle(Uint8Array.of(P.Channel.Datagram, ...other)), null);
+      if (session.handle(datagramMsg(d)) === 'snapshot') ++snapshots;
+    });
+    assert.deepEqual(session.drops, { unknown_session: 1 });
+    assert.equal(session.restart, null);
+    assert.equal(snapshots, s.datagrams.filter((d) => d.complete).length);
+  }
+});
+
+test('a silent server is given up after SILENCE_MS; any message keeps it alive', () => {
+  let t = 1000;
+  const session = new SpectatorSession({ now: () => t });
+  const s = V.streams[0];
+  // Silence counts from the connection's start: a socket that never answers is given up too.
+  t += SILENCE_MS - 1;
+  assert.equal(session.check(), null);
+  assert.equal(session.handle(P.wsControl(bytes(s.welcome))), 'welcome');
+  t += SILENCE_MS - 1;
+  assert.equal(session.check(), null);
+  session.handle(Uint8Array.of(1, 0xff));  // garbage is dropped, but the server is there
+  assert.equal(session.dropped, 1);
+  t += SILENCE_MS - 1;
+  assert.equal(session.check(), null);
+  t += 1;
+  assert.equal(session.check(), 'restart');
+  assert.equal(session.restart.kind, 'silent');
+  assert.match(session.restart.message, /nothing from the server for 5\.0 s/);
+  t += 10_000;
+  assert.equal(session.check(), null, 'asked once');
+});
+
+// The stream's Welcome with `patch(bytes, view, rectOffset)` applied.
+function patchedWelcome(s, patch) {
+  const b = bytes(s.welcome);
+  const dv = new DataView(b.buffer);
+  // frame length u32, type u8, session u32, role u8 (9), tick and snapshot rate, udp port,
+  // encrypted u8 (16), budget u32, token expiry u64, token, session key, then the scene name.
+  const nameAt = 17 + 4 + 8 + P.TOKEN_BYTES + P.SESSION_KEY_BYTES;
+  patch(b, dv, nameAt + 2 + dv.getUint16(nameAt, true));
+  return b;
+}
+
+test('a Welcome the page cannot use is dropped and the connection given up', () => {
+  const s = V.streams[0];
+  const cases = [
+    ['encrypted', (b) => { b[16] = 1; }, /encrypted/],
+    ['a player', (b) => { b[9] = P.Role.Player; }, /role 1, not a spectator/],
+    ['bounds 1 km wide', (b, dv, rect) => {
+      dv.setFloat32(rect + 8, dv.getFloat32(rect, true) + 1000, true);
+    }, /cannot be quantized/],
+  ];
+  for (const [what, patch, message] of cases) {
+    const w = patchedWelcome(s, patch);
+    assert.equal(P.decodeFrame(w).type, 'welcome', `${what}: a well-formed Welcome`);
+    const session = new SpectatorSession();
+    assert.equal(session.handle(P.wsControl(w)), 'restart', what);
+    assert.equal(session.welcome, null);
+    assert.deepEqual(session.drops, { bad_value: 1 });
+    assert.equal(session.restart.kind, 'welcome');
+    assert.match(session.restart.message, message);
+    assert.match(session.lastError, message);
+    // Its snapshots are of no use either.
+    assert.equal(session.handle(datagramMsg(s.datagrams[0])), null);
+  }
+  // Unpatched, the same bytes are accepted.
+  assert.equal(new SpectatorSession().handle(P.wsControl(patchedWelcome(s, () => {}))), 'welcome');
+});
+
+test('the WebSocket URL sits next to the page, wss: under https:', () => {
+  assert.equal(wsUrlFor('http://127.0.0.1:8080/'), 'ws://127.0.0.1:8080/ws');
+  assert.equal(wsUrlFor('https://show.example/throng/?x=1#top'), 'wss://show.example/throng/ws');
+  assert.equal(wsUrlFor('http://h/a/b/index.html'), 'ws://h/a/b/ws');
 });

@@ -5,8 +5,10 @@
 //   - Hello frames the JS encoder must reproduce byte for byte;
 //   - snapshot streams: Snapshot datagrams as a server sends them over the WebSocket (full
 //     snapshots, deltas one, two and four snapshots back, several parts, all kinds, flags and
-//     teams, agents coming and going, a tick counter that wraps), each completed snapshot with
-//     the view every decoder must reconstruct (EncodedSnapshot::view);
+//     teams, agents coming and going, a tick counter that wraps, seqs that wrap past 0xFFFF as
+//     the server's do), each completed snapshot with the view every decoder must reconstruct
+//     (EncodedSnapshot::view), and one delta whose baseline_seq says 0xFFFF with client/net's
+//     verdict on it;
 //   - damaged parts with the C++ decoder's verdict (its drop reason or the agents it read);
 //   - kinematics and heading_of on random and extreme inputs.
 // Everything is seeded: the same build writes the same file.
@@ -29,6 +31,9 @@
 #include "throng/protocol/control.hpp"
 #include "throng/protocol/packet.hpp"
 #include "throng/protocol/snapshot.hpp"
+// client/net's receiver (a private header, as tests/client.cmake uses it): the C++ client's
+// verdict on a datagram whose baseline_seq is 0xFFFF.
+#include "snapshot_receiver.hpp"
 
 namespace {
 
@@ -359,7 +364,8 @@ json stream_vectors(const StreamSpec& s, std::mt19937& rng, json& damaged_parts)
   json datagrams = json::array();
   const uint32_t session = 0xC0FFEE00u + static_cast<uint32_t>(s.snapshots);
   uint64_t packet = 1;
-  uint16_t seq = 65530;  // wraps within the stream
+  uint16_t seq = 65530;  // wraps within the stream, skipping 0xFFFF as the server does
+  json baseline_none;    // a delta whose datagram says baseline_seq 0xFFFF ("none")
   uint32_t tick = s.first_tick;
   const double dt = static_cast<double>(s.ticks_per_snapshot) / s.q.tick_rate;
   for (int n = 0; n < s.snapshots; ++n) {
@@ -412,6 +418,26 @@ json stream_vectors(const StreamSpec& s, std::mt19937& rng, json& damaged_parts)
                          {"agents", agents_json(enc.view->agents)}};
       }
       datagrams.push_back(j);
+      // The first delta again, its baseline_seq 0xFFFF: SPEC §6.1 never uses that seq, so it
+      // names no baseline, and a delta part under it is refused, as the C++ client does.
+      if (base != nullptr && i == 0 && baseline_none.is_null()) {
+        p::SnapshotPacketHeader none = h;
+        none.baseline_seq = p::kNoBaselineSeq;
+        const auto none_head = p::write_snapshot_header(none);
+        std::vector<uint8_t> nd(none_head.begin(), none_head.end());
+        nd.insert(nd.end(), enc.parts[i].begin(), enc.parts[i].end());
+        throng::client::detail::ReceiverCounters counters;
+        throng::client::detail::SnapshotReceiver rx(s.q, true, counters);
+        const bool completed = rx.on_part(none, enc.parts[i], nd.size()).has_value();
+        json error = nullptr;
+        for (size_t r = 0; r < counters.drops.size(); ++r) {
+          if (counters.drops[r] != 0) error = reason_of(static_cast<p::Drop>(r));
+        }
+        baseline_none = {{"afterDatagram", datagrams.size() - 1},
+                         {"hex", hex(nd)},
+                         {"completed", completed},
+                         {"error", error}};
+      }
       // Damaged copies of some parts, with the baseline they were coded against: what the C++
       // decoder says about each.
       if (n % 4 == 1 && i == 0) {
@@ -444,7 +470,7 @@ json stream_vectors(const StreamSpec& s, std::mt19937& rng, json& damaged_parts)
     }
     sent.push_back({seq, enc.view});
     if (sent.size() > 32) sent.erase(sent.begin());
-    ++seq;
+    seq = seq == p::kNoBaselineSeq - 1 ? 0 : static_cast<uint16_t>(seq + 1);
     tick += s.ticks_per_snapshot;
   }
   p::Welcome welcome = sample_welcome();
@@ -458,7 +484,8 @@ json stream_vectors(const StreamSpec& s, std::mt19937& rng, json& damaged_parts)
           {"sessionId", session},
           {"welcome", hex(p::encode_frame(welcome))},
           {"tickRate", s.q.tick_rate},
-          {"datagrams", datagrams}};
+          {"datagrams", datagrams},
+          {"baselineNone", baseline_none}};
 }
 
 json kinematics_vectors(std::mt19937& rng) {
