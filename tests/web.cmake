@@ -32,12 +32,20 @@ else()
     FIXTURES_REQUIRED web_vectors LABELS unit TIMEOUT 120
     ENVIRONMENT "THRONG_WEB_VECTORS=${web_vectors}")
 
+  # The browser test's helpers (tests/web/webdriver.mjs): bounded, and fast to fail.
+  add_test(NAME WebDriverHelpersNode
+           COMMAND ${THRONG_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/webdriver.test.mjs)
+  set_tests_properties(WebDriverHelpersNode PROPERTIES LABELS unit TIMEOUT 60
+    ENVIRONMENT "THRONG_SERVER_EXE=$<TARGET_FILE:throng-server>")
+
   if(NOT THRONG_CHROMIUM OR NOT THRONG_CHROMEDRIVER)
     message(STATUS "web: chromium or chromedriver not found; the headless browser test is not "
                    "registered (deploy/install-deps.sh installs chromium and chromium-driver)")
   else()
     add_test(NAME WebSpectatorBrowser
              COMMAND ${THRONG_NODE} --test ${CMAKE_CURRENT_SOURCE_DIR}/web/browser.test.mjs)
+    # RESOURCE_LOCK, not RUN_SERIAL: only another browser test must not run beside it (a
+    # headless Chromium is heavy), the rest of ctest -j may.
     set_tests_properties(WebSpectatorBrowser PROPERTIES
       LABELS integration TIMEOUT 180 RESOURCE_LOCK chromium
       ENVIRONMENT "THRONG_SERVER_EXE=$<TARGET_FILE:throng-server>;THRONG_BOTS_EXE=$<TARGET_FILE:throng-bots>;THRONG_CHROMIUM=${THRONG_CHROMIUM};THRONG_CHROMEDRIVER=${THRONG_CHROMEDRIVER};THRONG_WEB_SCENE=${CMAKE_CURRENT_SOURCE_DIR}/web/spectator_scene.json")

@@ -12,7 +12,10 @@
 import assert from 'node:assert/strict';
 import { test } from 'node:test';
 
-import { metricByLabel, start, startBrowser, startServer, stop, until } from './webdriver.mjs';
+import {
+  fetchBounded, metricByLabel, start, startBrowser, startServer, stop, until,
+} from './webdriver.mjs';
+import { startProxy } from './proxy.mjs';
 
 const env = process.env;
 const needed = ['THRONG_SERVER_EXE', 'THRONG_BOTS_EXE', 'THRONG_CHROMIUM', 'THRONG_CHROMEDRIVER',
@@ -72,13 +75,13 @@ test('the spectator page shows the server\'s crowd in headless Chromium', {
     env.THRONG_WEB_SCENE, '--seconds', '120', '--status-interval', '1', '--max-clients', '2']);
   procs.push(server);
   const origin = `http://127.0.0.1:${ports.http}`;
-  const metrics = async () => (await fetch(`${origin}/metrics`)).text();
+  const metrics = async () => (await fetchBounded(`${origin}/metrics`)).text();
 
   // The page is served (by the embedded assets) before any browser comes.
-  const index = await fetch(`${origin}/`);
+  const index = await fetchBounded(`${origin}/`);
   assert.equal(index.status, 200);
   assert.match(index.headers.get('content-type'), /text\/html/);
-  const mod = await fetch(`${origin}/throng-protocol.mjs`);
+  const mod = await fetchBounded(`${origin}/throng-protocol.mjs`);
   assert.equal(mod.status, 200);
   assert.match(mod.headers.get('content-type'), /javascript/);
 
@@ -169,4 +172,87 @@ test('the spectator page shows the server\'s crowd in headless Chromium', {
     const c = await wd.run('return window.throngState.connection;');
     return c === 'reconnecting' ? c : null;
   });
+});
+
+// Behind a reverse proxy that serves the server under /throng/ (and 404s the rest): the page
+// loads its modules and opens its WebSocket relative to itself. Then the network misbehaves:
+// one snapshot message arrives cut short (the server counts it as delivered and codes the
+// next against it), and later the connection goes silent without closing. Each time the page
+// gives the connection up, counts why, and streams again on a fresh one.
+test('behind a path-prefix proxy; a broken stream and a silent connection are restarted', {
+  skip: missing.length ? `not configured: ${missing.join(', ')}` : false,
+  timeout: 120_000,
+}, async (t) => {
+  const procs = [];
+  let wd = null, proxy = null;
+  t.after(async () => {
+    try { await wd?.close(); } catch { /* the browser may be gone already */ }
+    await proxy?.close();
+    for (const p of procs.reverse()) await stop(p);
+  });
+  const { server, ...ports } = await startServer(env.THRONG_SERVER_EXE, ['--scene',
+    env.THRONG_WEB_SCENE, '--seconds', '100', '--status-interval', '1']);
+  procs.push(server);
+  proxy = await startProxy(ports.http, '/throng');
+  const browser = await startBrowser(env.THRONG_CHROMEDRIVER, env.THRONG_CHROMIUM);
+  procs.push(browser.driver);
+  wd = browser.wd;
+  await wd.go(`http://127.0.0.1:${proxy.port}/throng/`);
+
+  const read = () => wd.run('const s = window.throngState; return s && { connected: ' +
+    's.connected, connects: s.connects, snapshots: s.snapshots, restarts: s.restarts, ' +
+    'drops: s.drops, lastError: s.lastError, agents: s.agents, ' +
+    'shown: document.getElementById("error").textContent, ' +
+    'hud: document.getElementById("hud").textContent };');
+  // Streaming on the connection after `connects`, with `restarts` so far.
+  const streamingAgain = (what, connects, kind) => until(what, 20000, async () => {
+    const s = await read();
+    return s?.connected && s.connects > connects && s.restarts[kind] >= 1 && s.snapshots >= 5
+      ? s : null;
+  });
+
+  const first = await until('the page to stream through the proxy', 30000, async () => {
+    const s = await read();
+    return s?.connected && s.snapshots >= 10 ? s : null;
+  });
+  assert.equal(first.agents, 40);
+  assert.deepEqual(first.restarts, { stream: 0, silent: 0, welcome: 0 });
+  assert.equal(proxy.outside, 0, `nothing asked outside /throng/: ${proxy.requests}`);
+  for (const u of ['/throng/', '/throng/spectator.mjs', '/throng/throng-protocol.mjs', '/throng/ws']) {
+    assert.ok(proxy.requests.includes(u), `${u} among ${proxy.requests}`);
+  }
+
+  // One snapshot message cut short. (Should the server's next snapshot be a full one, the
+  // stream heals by itself; then another is cut.)
+  proxy.cutNextSnapshot();
+  let cutAt = Date.now();
+  const broken = await until('a restart after the cut snapshot', 20000, async () => {
+    const s = await read();
+    if (s.restarts.stream >= 1) return s;
+    if (!proxy.cutPending && Date.now() - cutAt > 3000) {
+      proxy.cutNextSnapshot();
+      cutAt = Date.now();
+    }
+    return null;
+  });
+  assert.ok(proxy.cut >= 1);
+  assert.ok((broken.drops.no_baseline ?? 0) >= 1, JSON.stringify(broken.drops));
+  const again = await streamingAgain('streaming after the broken stream', first.connects, 'stream');
+  assert.equal(again.restarts.silent, 0);
+  assert.match(again.hud, /restarted: stream 1/);
+
+  // The connection goes quiet: no bytes, no close.
+  assert.equal(proxy.freeze(), 1, 'one live WebSocket to freeze');
+  const frozenAt = Date.now();
+  const silent = await until('the page to give the silent connection up', 15000, async () => {
+    const s = await read();
+    return s.restarts.silent >= 1 ? s : null;
+  });
+  const noticedS = (Date.now() - frozenAt) / 1000;
+  assert.ok(noticedS >= 4 && noticedS < 9, `noticed after ${noticedS} s (SILENCE_MS is 5 s)`);
+  assert.match(silent.shown, /nothing from the server for 5\.\d s/);
+  const back = await streamingAgain('streaming after the silence', again.connects, 'silent');
+  assert.equal(back.restarts.stream, 1);
+  t.diagnostic(`restarts ${JSON.stringify(back.restarts)} over ${back.connects} connections; ` +
+    `silence noticed after ${noticedS.toFixed(1)} s; drops ${JSON.stringify(back.drops)}`);
 });

@@ -62,9 +62,13 @@ TEST(WebAssets, EveryPageFileIsEmbeddedByteForByte) {
 }
 
 // The modules a page file names: 'x.mjs' after "./" or "/" inside quotes ("./x.mjs" in an
-// import, "/x.mjs" in a script tag).
-std::vector<std::string> module_refs(std::string_view body) {
-  std::vector<std::string> out;
+// import or a script tag; "/x.mjs", absolute, would break behind a path-prefix proxy).
+struct ModuleRef {
+  std::string name;
+  bool relative = false;
+};
+std::vector<ModuleRef> module_refs(std::string_view body) {
+  std::vector<ModuleRef> out;
   const auto name_char = [](char c) {
     return std::isalnum(static_cast<unsigned char>(c)) != 0 || c == '-' || c == '_';
   };
@@ -76,9 +80,10 @@ std::vector<std::string> module_refs(std::string_view body) {
     while (start > 0 && name_char(body[start - 1])) --start;
     if (start == at || start == 0 || body[start - 1] != '/') continue;
     size_t q = start - 1;
-    if (q > 0 && body[q - 1] == '.') --q;
+    const bool relative = q > 0 && body[q - 1] == '.';
+    if (relative) --q;
     if (q == 0 || body[q - 1] != body[end]) continue;
-    out.emplace_back(body.substr(start, end - start));
+    out.push_back({std::string(body.substr(start, end - start)), relative});
   }
   return out;
 }
@@ -86,11 +91,14 @@ std::vector<std::string> module_refs(std::string_view body) {
 TEST(WebAssets, ThePageLoadsOnlyEmbeddedModules) {
   size_t refs = 0;
   for (const auto& a : throng::web::assets()) {
-    for (const std::string& name : module_refs(a.body)) {
+    for (const auto& ref : module_refs(a.body)) {
       ++refs;
       std::string url(1, '/');
-      url.append(name);
+      url.append(ref.name);
       EXPECT_NE(find(url), nullptr) << a.path << " loads " << url;
+      // The page may be served under a prefix (docs/spectator.md): it names its modules
+      // relative to itself.
+      EXPECT_TRUE(ref.relative) << a.path << " names " << url << " absolutely, not ./" << ref.name;
     }
   }
   EXPECT_GE(refs, 3u);  // index.html → spectator.mjs → its two modules

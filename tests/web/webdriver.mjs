@@ -1,14 +1,24 @@
 // What the browser tests share: bounded waits, child processes ended by their pid, a free
 // loopback port, a W3C WebDriver client over plain HTTP (fetch; no npm packages), and
-// throng-server started on free loopback ports with the ports read from its log.
+// throng-server started on free loopback ports with the ports read from its log. Every wait
+// and every request is bounded, and a child that dies fails the wait at once.
 
 import { spawn } from 'node:child_process';
 import { createServer } from 'node:net';
 
 export const sleep = (ms) => new Promise((r) => setTimeout(r, ms));
 
+// Any one HTTP request (WebDriver, /metrics) gives up after this long.
+export const REQUEST_TIMEOUT_MS = 10_000;
+export const fetchBounded = (url, options = {}, ms = REQUEST_TIMEOUT_MS) =>
+  fetch(url, { ...options, signal: AbortSignal.timeout(ms) });
+
+// An error that no amount of waiting mends (a child process exited): `until` rethrows it at
+// once instead of polling on until its time is up.
+export class Fatal extends Error {}
+
 // Polls `fn` until it returns a truthy value or `ms` pass; the last value or error explains a
-// timeout.
+// timeout. A Fatal thrown by `fn` ends the wait at once.
 export async function until(what, ms, fn) {
   const end = Date.now() + ms;
   let last;
@@ -17,6 +27,7 @@ export async function until(what, ms, fn) {
       last = await fn();
       if (last) return last;
     } catch (e) {
+      if (e instanceof Fatal) throw e;
       last = e;
     }
     await sleep(200);
@@ -60,7 +71,7 @@ export async function freePort() {
 export class WebDriver {
   constructor(port) { this.base = `http://127.0.0.1:${port}`; }
   async call(method, path, body) {
-    const r = await fetch(this.base + path, {
+    const r = await fetchBounded(this.base + path, {
       method,
       headers: { 'content-type': 'application/json' },
       body: body === undefined ? undefined : JSON.stringify(body),
@@ -106,24 +117,31 @@ export async function startServer(exe, args) {
   const ports = await until('the server\'s ports in its log', 15000, () => {
     const net = server.output.match(/listening on [^\s]+:(\d+) \(tcp\+udp\)/);
     const http = server.output.match(/http listening on [^\s]+:(\d+)/);
-    if (server.exited) throw new Error(`throng-server exited: ${server.output}`);
+    if (server.exited) throw new Fatal(`throng-server exited: ${server.output}`);
     return net && http ? { net: Number(net[1]), http: Number(http[1]) } : null;
   });
   return { server, ...ports };
 }
 
-// chromedriver on a free loopback port and a headless Chromium session: { driver, wd }.
+// chromedriver on a free loopback port and a headless Chromium session: { driver, wd }. The
+// port is free when freePort() looks and taken by chromedriver a moment later; something else
+// may take it in between, so a failed start is tried once more on another port.
 export async function startBrowser(chromedriverExe, chromiumExe) {
-  const port = await freePort();
-  const driver = start('chromedriver', chromedriverExe, [`--port=${port}`,
-    '--allowed-ips=127.0.0.1']);
-  const wd = new WebDriver(port);
-  try {
-    await until('chromedriver', 15000, async () => (await wd.call('GET', '/status')).ready);
-    await wd.newSession(chromiumExe);
-  } catch (e) {
-    await stop(driver);
-    throw e;
+  for (let attempt = 1; ; ++attempt) {
+    const port = await freePort();
+    const driver = start('chromedriver', chromedriverExe, [`--port=${port}`,
+      '--allowed-ips=127.0.0.1']);
+    const wd = new WebDriver(port);
+    try {
+      await until('chromedriver', 15000, async () => {
+        if (driver.exited) throw new Fatal(`chromedriver exited: ${driver.output}`);
+        return (await wd.call('GET', '/status')).ready;
+      });
+      await wd.newSession(chromiumExe);
+      return { driver, wd };
+    } catch (e) {
+      await stop(driver);
+      if (attempt >= 2) throw e;
+    }
   }
-  return { driver, wd };
 }
