@@ -1,4 +1,4 @@
-// The browser spectator (docs/spectator.md): a WebSocket to the server's /ws, the Welcome's
+// The browser spectator (docs/spectator.md): a WebSocket to `ws` next to the page, the Welcome's
 // floor plan and the newest snapshot drawn on a canvas fitted to the window, a small HUD, and
 // reconnects with backoff. The colours are throng-client's (client/render/src/palette.hpp,
 // docs/render.md "The look"). window.throngState says what the page knows, for tests and for

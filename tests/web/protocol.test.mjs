@@ -430,7 +430,7 @@ test('a snapshot the page fails to decode: the session restarts', () => {
   }
 });
 
-test('one bad datagram the stream does not need is dropped; no restart', () => {
+test('bad datagrams the stream does not need, not in a row, are dropped; no restart', () => {
   for (const s of V.streams) {
     const other = bytes(s.datagrams[3].hex);
     other[1] ^= 1;  // another session's: FAILED_SNAPSHOTS_IN_ROW - 1 of them do no harm
@@ -439,10 +439,12 @@ test('one bad datagram the stream does not need is dropped; no restart', () => {
     session.handle(P.wsControl(bytes(s.welcome)));
     let snapshots = 0;
     s.datagrams.forEach((d, i) => {
-      if (i === 5) assert.equal(session.handle(Uint8Array.of(P.Channel.Datagram, ...other)), null);
+      if (i === 5 || i === 9) {
+        assert.equal(session.handle(Uint8Array.of(P.Channel.Datagram, ...other)), null);
+      }
       if (session.handle(datagramMsg(d)) === 'snapshot') ++snapshots;
     });
-    assert.deepEqual(session.drops, { unknown_session: 1 });
+    assert.deepEqual(session.drops, { unknown_session: 2 });
     assert.equal(session.restart, null);
     assert.equal(snapshots, s.datagrams.filter((d) => d.complete).length);
   }
