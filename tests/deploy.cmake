@@ -8,11 +8,18 @@ throng_test(throng_paths_unit_tests LABEL unit
 # after a full build). Both write the configured units into the build tree: never at once.
 add_test(NAME DeployInstallLayout
          COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/install_test.sh ${PROJECT_BINARY_DIR})
-add_test(NAME DeployDebianPackages
-         COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/package_test.sh ${PROJECT_BINARY_DIR})
-set_tests_properties(DeployInstallLayout DeployDebianPackages PROPERTIES
-                     LABELS deploy TIMEOUT 300 RESOURCE_LOCK throng_install_stage
-                     SKIP_RETURN_CODE 77)
+set_tests_properties(DeployInstallLayout PROPERTIES LABELS deploy TIMEOUT 300
+                     RESOURCE_LOCK throng_install_stage)
+# Packages are made from release builds: a sanitizer build's would ship nothing, and packing
+# its binaries (debug info, ~70 s on 2 cores) would only cost CI time.
+if(NOT THRONG_SANITIZE)
+  add_test(NAME DeployDebianPackages
+           COMMAND ${CMAKE_CURRENT_SOURCE_DIR}/deploy/package_test.sh ${PROJECT_BINARY_DIR})
+  set_tests_properties(DeployDebianPackages PROPERTIES LABELS deploy TIMEOUT 300
+                       RESOURCE_LOCK throng_install_stage SKIP_RETURN_CODE 77)
+else()
+  message(STATUS "tests: sanitizer build, the .deb packages are tested in release builds only")
+endif()
 
 # deploy/k8s: YAML (python3-yaml), the scripts, start-server.sh against a fake Agones SDK.
 find_program(THRONG_PYTHON3 python3)
