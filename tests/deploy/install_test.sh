@@ -2,7 +2,8 @@
 # The install layout, and the installed throng-server running from it without the source tree:
 # one `cmake --install` into a temporary prefix (not /usr, so ETC is PREFIX/etc), then
 #   - every file the layout promises (ThrongInstall.cmake) is there, the settings root-only;
-#   - the units name the installed binaries and settings, and `systemd-analyze verify` is silent;
+#   - the units name the installed binaries and settings, `systemd-analyze verify` is silent and
+#     `systemd-analyze security` rates their exposure at most 2.0;
 #   - the server started the way throng-server.service starts it (server.env, ExecStart), from an
 #     empty working directory, loads the scene and the head model from PREFIX/share/throng;
 #   - THRONG_CONTENT_DIR comes before the installed content.
@@ -55,6 +56,15 @@ if command -v systemd-analyze >/dev/null; then
   out="$(systemd-analyze verify "$units/throng-server.service" "$units/throng-vision.service" \
          "$tmp/throng-server@foyer.service" 2>&1)" || fail "systemd-analyze verify: $out"
   [ -z "$out" ] || fail "systemd-analyze verify: $out"
+  # The hardening stays: exposure at most 2.0 of 10 (1.6 when written; docs/operations.md).
+  for unit in throng-server throng-vision; do
+    if rating="$(systemd-analyze security --offline=yes "$units/$unit.service" 2>/dev/null |
+                 sed -n 's/.*Overall exposure level for .*: \([0-9.]*\) .*/\1/p')" && [ -n "$rating" ]; then
+      awk -v r="$rating" 'BEGIN { exit !(r <= 2.0) }' || fail "$unit exposure $rating > 2.0"
+    else
+      echo "systemd-analyze security --offline unavailable: $unit not rated"
+    fi
+  done
 else
   echo "systemd-analyze not found: units not verified"
 fi
