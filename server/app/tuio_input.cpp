@@ -42,7 +42,8 @@ sim::Status split_listen(const std::string& text, std::string& host, std::string
   const bool digits = !port.empty() && port.size() <= 5 &&
                       port.find_first_not_of("0123456789") == std::string::npos &&
                       std::stoul(port) <= 65535;
-  if (host.empty() || !digits) return bad(fmt::format("--tuio-in '{}': expected [HOST:]PORT", text));
+  if (host.empty() || !digits)
+    return bad(fmt::format("--tuio-in '{}': expected [HOST:]PORT", text));
   return sim::Status::success();
 }
 
@@ -126,8 +127,8 @@ sim::Result<std::unique_ptr<TuioInput>> TuioInput::start(const sim::SceneDesc& s
   spdlog::info(
       "tuio-in: listening on {}:{} (udp), /tuio/2Dcur from any tracker; floor (x, y, w) = "
       "[{:g} {:g} {:g}; {:g} {:g} {:g}; {:g} {:g} {:g}] · (u, v, 1)",
-      bound.ss_family == AF_INET6 ? fmt::format("[{}]", host) : host, bound_port, h[0], h[1], h[2], h[3],
-      h[4], h[5], h[6], h[7], h[8]);
+      bound.ss_family == AF_INET6 ? fmt::format("[{}]", host) : host, bound_port, h[0], h[1], h[2],
+      h[3], h[4], h[5], h[6], h[7], h[8]);
   return std::unique_ptr<TuioInput>(new TuioInput(fd, bound_port, std::move(config)));
 }
 

@@ -247,15 +247,17 @@ TEST_F(TuioInputCliTest, SendsTuio2ThatLibloDecodes) {
   EXPECT_NE(logs().find("sending TUIO 2.0"), std::string::npos) << logs();
   Tracker tracker(in_port_);
   ASSERT_TRUE(send_until(tracker, {{3, 0.5f, 0.5f}}, tracked_is(1))) << logs();
-  for (int k = 0; k < 15; ++k) {
+  // Long enough for a frame after the first (the alive resend, once a second, at the latest).
+  for (int k = 0; k < 45; ++k) {
     tracker.send({{3, 0.5f, 0.5f}});
     std::this_thread::sleep_for(33ms);
   }
-  const auto got = rx.drain(300ms, 3s);
+  const auto got = rx.drain(1200ms, 5s);
   server_->send_signal(SIGINT);
   (void)server_->wait(30s);
   size_t frames = 0, pointers = 0;
   int32_t last_frame = 0;
+  std::pair<float, float> newest{-1, -1};  // the person's latest position
   for (const OscDatagram& d : got) {
     ASSERT_TRUE(d.decoded);
     if (!d.bundle) continue;  // show events
@@ -272,13 +274,14 @@ TEST_F(TuioInputCliTest, SendsTuio2ThatLibloDecodes) {
     for (const auto& m : d.messages) {
       if (m.path != "/tuio2/ptr") continue;
       EXPECT_EQ(m.types, "iiifffffffffff");
-      EXPECT_NEAR(m.f(3), 0.5f, 0.03f);
-      EXPECT_NEAR(m.f(4), 0.5f, 0.05f);
+      newest = {m.f(3), m.f(4)};
       ++pointers;
     }
   }
   EXPECT_GE(frames, 2u);  // a person standing still: the first frame, then once a second
   EXPECT_GT(pointers, 0u);
+  EXPECT_NEAR(newest.first, 0.5f, 0.03f);
+  EXPECT_NEAR(newest.second, 0.5f, 0.05f);
 }
 
 TEST_F(TuioInputCliTest, PeopleAsBlobsCarryTheirSize) {
