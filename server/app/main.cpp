@@ -20,13 +20,15 @@
 //
 // --tuio HOST:PORT[,…] sends the people (and --tuio-agents N virtual agents) as TUIO 1.1 and
 // the show's events as OSC to installation tools, from a thread of its own (docs/tuio.md).
+// --tuio-in [HOST:]PORT takes people from external trackers' TUIO cursors: each tracker is a
+// camera for fusion, read on a thread of its own and collected here with the other cameras.
 //
 // All logging goes to stderr (spdlog), which keeps stdout free for machine-readable output.
 //
 // Exit codes: 0 done or stopped by SIGINT/SIGTERM, 2 scene not loadable, 3 world not
 // creatable, 4 network, HTTP or TUIO not startable (port in use, bad --bind address, snapshot
 // rate that does not divide the tick rate, a --tuio destination that does not parse or
-// resolve), 5 a camera that can never work (malformed source URI, missing or broken camera
+// resolve, a --tuio-in address that does not parse or bind), 5 a camera that can never work (malformed source URI, missing or broken camera
 // file or vision config), 6 a replay that diverged from its recording or a recording that
 // cannot be read or written, 1 unexpected exception; bad command lines exit with CLI11's codes.
 
