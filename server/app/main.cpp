@@ -28,9 +28,10 @@
 // Exit codes: 0 done or stopped by SIGINT/SIGTERM, 2 scene not loadable, 3 world not
 // creatable, 4 network, HTTP or TUIO not startable (port in use, bad --bind address, snapshot
 // rate that does not divide the tick rate, a --tuio destination that does not parse or
-// resolve, a --tuio-in address that does not parse or bind), 5 a camera that can never work (malformed source URI, missing or broken camera
-// file or vision config), 6 a replay that diverged from its recording or a recording that
-// cannot be read or written, 1 unexpected exception; bad command lines exit with CLI11's codes.
+// resolve, a --tuio-in address that does not parse or bind), 5 a camera that can never work
+// (malformed source URI, missing or broken camera file or vision config), 6 a replay that
+// diverged from its recording or a recording that cannot be read or written, 1 unexpected
+// exception; bad command lines exit with CLI11's codes.
 
 #include <algorithm>
 #include <chrono>
