@@ -28,7 +28,8 @@ namespace throng::test {
 struct OscMessage {
   std::string path;
   std::string types;  // without the ','
-  std::vector<std::variant<int32_t, float, std::string, uint64_t>> args;  // uint64_t: 't'
+  // i, f, s; uint64_t for a 't' (TUIO 2.0's frame time)
+  std::vector<std::variant<int32_t, float, std::string, uint64_t>> args;
   [[nodiscard]] int32_t i(size_t k) const { return std::get<int32_t>(args.at(k)); }
   [[nodiscard]] float f(size_t k) const { return std::get<float>(args.at(k)); }
   [[nodiscard]] const std::string& s(size_t k) const { return std::get<std::string>(args.at(k)); }
