@@ -59,6 +59,8 @@ install(CODE "
 foreach(unit ${THRONG_UNITS})
   install(FILES ${THRONG_UNIT_STAGE}/${unit} DESTINATION lib/systemd/system COMPONENT server)
 endforeach()
+install(FILES ${PROJECT_SOURCE_DIR}/deploy/modules-load/throng.conf DESTINATION lib/modules-load.d
+        COMPONENT server)
 install(FILES ${PROJECT_SOURCE_DIR}/deploy/config/server.env
               ${PROJECT_SOURCE_DIR}/deploy/config/vision.env
         DESTINATION "/\${THRONG_ETC_REL}/throng" COMPONENT server

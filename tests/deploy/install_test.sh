@@ -25,7 +25,7 @@ for f in bin/throng-server bin/throng-vision bin/throng-eval bin/throng-calibrat
          share/doc/throng/operations.md share/doc/throng/SPEC.md share/doc/throng/README.md \
          etc/throng/server.env etc/throng/vision.env \
          lib/systemd/system/throng-server.service lib/systemd/system/throng-server@.service \
-         lib/systemd/system/throng-vision.service; do
+         lib/systemd/system/throng-vision.service lib/modules-load.d/throng.conf; do
   [ -e "$prefix/$f" ] || fail "missing $f"
 done
 for f in throng-server throng-vision throng-client; do
@@ -106,4 +106,9 @@ if (cd "$tmp/cwd" && "$prefix/bin/throng-server" --scene scenes/none.json --no-n
 fi
 grep -q "scene file not found: scenes/none.json (looked in the working directory, $prefix/share/throng" \
   "$tmp/missing.log" || { cat "$tmp/missing.log"; fail "the message does not name the installed content"; }
+# ... and only there: an installed server never falls back to the tree it was built from.
+source_tree="$(cd "$(dirname "$0")/../.." && pwd)"
+if grep -q "$source_tree/content" "$tmp/missing.log"; then
+  cat "$tmp/missing.log"; fail "the installed server searched the source tree"
+fi
 echo "install layout ok: $prefix"

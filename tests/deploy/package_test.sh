@@ -13,7 +13,7 @@ tmp="$(mktemp -d)"
 trap 'rm -rf "$tmp"' EXIT
 fail() { echo "FAIL: $*" >&2; exit 1; }
 
-(cd "$build" && cpack -G DEB -D CPACK_OUTPUT_FILE_PREFIX="$tmp" >"$tmp/cpack.log" 2>&1) ||
+(cd "$build" && cpack -G DEB -D CPACK_OUTPUT_FILE_PREFIX="$tmp" -D CPACK_PACKAGE_DIRECTORY="$tmp/cpack" >"$tmp/cpack.log" 2>&1) ||
   { cat "$tmp/cpack.log"; fail "cpack"; }
 server="$(ls "$tmp"/throng-server_*_amd64.deb 2>/dev/null || true)"
 client="$(ls "$tmp"/throng-client_*_amd64.deb 2>/dev/null || true)"
@@ -27,7 +27,7 @@ for f in ./usr/bin/throng-server ./usr/bin/throng-vision ./usr/bin/throng-eval \
          ./usr/share/doc/throng/operations.md ./etc/throng/server.env ./etc/throng/vision.env \
          ./usr/lib/systemd/system/throng-server.service \
          ./usr/lib/systemd/system/throng-server@.service \
-         ./usr/lib/systemd/system/throng-vision.service; do
+         ./usr/lib/systemd/system/throng-vision.service ./usr/lib/modules-load.d/throng.conf; do
   grep -qx "$f" "$tmp/server.files" || fail "throng-server lacks $f"
 done
 # Nothing of the client's, nothing outside /usr and /etc/throng.
@@ -53,6 +53,7 @@ grep -qx /etc/throng/server.env "$tmp/control/conffiles" || fail "server.env is 
 grep -qx /etc/throng/vision.env "$tmp/control/conffiles" || fail "vision.env is not a conffile"
 grep -q 'adduser --quiet --system --group' "$tmp/control/postinst" || fail "postinst makes no system user"
 grep -q 'adduser --quiet throng video' "$tmp/control/postinst" || fail "postinst does not add throng to video"
+grep -q "wants/throng-server@\*.service" "$tmp/control/postrm" || fail "postrm leaves enabled instances behind on purge"
 
 unit="$tmp/root/usr/lib/systemd/system/throng-server.service"
 grep -qx 'ExecStart=/usr/bin/throng-server .*' "$unit" || fail "unit does not start /usr/bin/throng-server"

@@ -53,8 +53,15 @@ std::vector<fs::path> content_roots() {
     const fs::path absolute = fs::absolute(env, ec);
     if (!ec) add(absolute);
   }
-  if (const auto dir = executable_dir()) add(*dir / ".." / "share" / "throng");
-  add(fs::path{THRONG_SOURCE_DIR} / "content");
+  bool installed = false;
+  if (const auto dir = executable_dir()) {
+    const fs::path share = *dir / ".." / "share" / "throng";
+    installed = is_dir(share);
+    add(share);
+  }
+  // An installed executable never reads the tree it was built from: on the build host that
+  // content may be newer or older than the package's, and elsewhere the path means nothing.
+  if (!installed) add(fs::path{THRONG_SOURCE_DIR} / "content");
   return roots;
 }
 
