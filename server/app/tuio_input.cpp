@@ -208,15 +208,13 @@ size_t TuioInput::source_count() const {
   return decoder_.sources().size();
 }
 
+TuioInput::Figures TuioInput::figures() const {
+  const std::lock_guard lock(mutex_);
+  return {decoder_.counters(), decoder_.sources().size(), decoder_.cursor_count()};
+}
+
 std::string TuioInput::summary() const {
-  tuio::InputCounters c;
-  size_t sources = 0, cursors = 0;
-  {
-    const std::lock_guard lock(mutex_);
-    c = decoder_.counters();
-    sources = decoder_.sources().size();
-    cursors = decoder_.cursor_count();
-  }
+  const auto [c, sources, cursors] = figures();
   uint64_t dropped = 0;
   std::string reasons;
   for (size_t k = 0; k < tuio::kInputDropCount; ++k) {
@@ -256,14 +254,7 @@ void TuioInput::attach_metrics(ops::Registry& r) {
 
 void TuioInput::update_metrics() {
   if (!metrics_) return;
-  tuio::InputCounters c;
-  size_t sources = 0, cursors = 0;
-  {
-    const std::lock_guard lock(mutex_);
-    c = decoder_.counters();
-    sources = decoder_.sources().size();
-    cursors = decoder_.cursor_count();
-  }
+  const auto [c, sources, cursors] = figures();
   const Metrics& m = *metrics_;
   const auto set = [](ops::Counter* counter, uint64_t v) {
     if (counter != nullptr) counter->set_total(static_cast<double>(v));

@@ -80,6 +80,11 @@ private:
   TuioInput(int fd, uint16_t port, tuio::InputConfig config);
   void run();
   [[nodiscard]] double now_s() const;
+  struct Figures {
+    tuio::InputCounters counters;
+    size_t sources = 0, cursors = 0;
+  };
+  [[nodiscard]] Figures figures() const;  // one consistent reading, under the lock
 
   int fd_ = -1;
   uint16_t port_ = 0;

@@ -143,11 +143,33 @@ FrameView check(const std::vector<OscDatagram>& datagrams, size_t limit) {
   return f;
 }
 
+// A receive buffer smaller than this (net.core.rmem_max on a default CI host: 208 KiB) can
+// lose datagrams of a 430 kB frame when the host is busy however it is paced: then each frame
+// need not be complete, but every source must arrive whole in some frame and what arrives must
+// agree.
+constexpr size_t kWholeFrameBuffer = 1 << 20;
+
+// Every source seen in any frame, with its alive ids.
+using Sources = std::map<std::string, std::set<int32_t>>;
+size_t ids_in(const Sources& sources) {
+  std::set<int32_t> all;
+  for (const auto& [name, ids] : sources) all.insert(ids.begin(), ids.end());
+  return all.size();
+}
+
 TEST(TuioLoopback, FiveThousandAgentsArriveWithinTheLimitPaced) {
   OscReceiver rx;
-  auto sender = tuio::Sender::start(scene_q(), sender_config(5000), to({rx.port()}));
+  tuio::SenderConfig config = sender_config(5000);
+  config.pacing.window_s = 0.050;  // room for a busy receiver thread
+  auto sender = tuio::Sender::start(scene_q(), config, to({rx.port()}));
   ASSERT_TRUE(sender.ok()) << sender.error().message;
+  const bool whole = rx.receive_buffer() >= kWholeFrameBuffer;
+  if (!whole) {
+    std::printf("receive buffer %zu bytes (net.core.rmem_max): frames may arrive in part\n",
+                rx.receive_buffer());
+  }
   Crowd crowd(5000, 30);
+  Sources seen;
   int32_t last_fseq = 0;
   double busy_ms_sum = 0, wall_ms_sum = 0;
   const int frames = 6;
@@ -158,11 +180,17 @@ TEST(TuioLoopback, FiveThousandAgentsArriveWithinTheLimitPaced) {
     wall_ms_sum += std::chrono::duration<double, std::milli>(Clock::now() - start).count();
     busy_ms_sum += (*sender)->counters().last_frame_seconds * 1000.0;
     const FrameView f = check(rx.drain(100ms), tuio::kLoopbackDatagramBytes);
-    ASSERT_EQ(f.fseqs.size(), 1u) << "one fseq per frame";
+    for (const auto& [name, ids] : f.alive) seen[name] = ids;
+    if (whole) {
+      ASSERT_EQ(f.fseqs.size(), 1u) << "one fseq per frame";
+      EXPECT_EQ(f.objects, 5000u);
+      EXPECT_EQ(f.cursors, 30u);
+    } else {
+      ASSERT_LE(f.fseqs.size(), 1u) << "one fseq per frame";
+      if (f.fseqs.empty()) continue;
+    }
     EXPECT_GT(*f.fseqs.begin(), last_fseq);
     last_fseq = *f.fseqs.begin();
-    EXPECT_EQ(f.objects, 5000u);
-    EXPECT_EQ(f.cursors, 30u);
     if (k == frames - 1) {
       std::printf(
           "5,000 agents + 30 people, loopback: %zu datagrams (sources) per frame, "
@@ -175,6 +203,8 @@ TEST(TuioLoopback, FiveThousandAgentsArriveWithinTheLimitPaced) {
   EXPECT_EQ(c.frames, static_cast<uint64_t>(frames));
   EXPECT_EQ(c.refused + c.dropped + c.failed, 0u);
   EXPECT_LE(c.largest_datagram, tuio::kLoopbackDatagramBytes);
+  EXPECT_EQ(seen.size(), c.sources) << "every source arrived whole at least once";
+  EXPECT_EQ(ids_in(seen), 5030u);
 }
 
 // A transport that records when each datagram went and can be slow.
@@ -271,8 +301,12 @@ TEST(TuioLoopback, TheNewestFrameWinsWhenTheSenderIsBehind) {
 TEST(TuioLoopback, AReceiverThatIsDownIsCountedAndTheOthersGetEverything) {
   OscReceiver rx;
   const int down = dead_port();
-  auto sender = tuio::Sender::start(scene_q(), sender_config(500), to({down, rx.port()}));
+  tuio::SenderConfig config = sender_config(500);
+  config.pacing.window_s = 0.050;
+  auto sender = tuio::Sender::start(scene_q(), config, to({down, rx.port()}));
   ASSERT_TRUE(sender.ok()) << sender.error().message;
+  const bool whole = rx.receive_buffer() >= kWholeFrameBuffer;
+  Sources seen;
   Crowd crowd(500, 5);
   size_t received_datagrams = 0;
   std::vector<tuio::ShowEvent> events = {tuio::ShowEvent::enter(501, 10, 10),
@@ -287,10 +321,15 @@ TEST(TuioLoopback, AReceiverThatIsDownIsCountedAndTheOthersGetEverything) {
       if (!d.bundle) paths.insert(d.messages.at(0).path);
     }
     const FrameView f = check(got, tuio::kLoopbackDatagramBytes);
-    EXPECT_EQ(f.objects, 500u) << "frame " << k;
-    EXPECT_EQ(f.cursors, 5u);
+    EXPECT_LE(f.fseqs.size(), 1u);
+    for (const auto& [name, ids] : f.alive) seen[name] = ids;
+    if (whole) {
+      EXPECT_EQ(f.objects, 500u) << "frame " << k;
+      EXPECT_EQ(f.cursors, 5u);
+    }
     received_datagrams += f.datagrams;
   }
+  EXPECT_EQ(ids_in(seen), 505u) << "every source arrived whole at least once";
   EXPECT_EQ(paths,
             (std::set<std::string>{"/throng/track/enter", "/throng/track/leave", "/throng/score"}));
   const tuio::SenderCounters c = (*sender)->counters();
@@ -303,6 +342,53 @@ TEST(TuioLoopback, AReceiverThatIsDownIsCountedAndTheOthersGetEverything) {
       "live one\n",
       static_cast<unsigned long long>(c.refused),
       static_cast<unsigned long long>(c.datagrams + c.refused), received_datagrams);
+}
+
+// A receiver that starts after the sender (or lost a datagram) still sees agents that stand
+// still: a reference TUIO client creates one only on its set, so alive alone would leave them
+// invisible for ever.
+TEST(TuioLoopback, AReceiverThatStartsLateGetsEveryStandingAgentWithinASecond) {
+  const int port = dead_port();
+  auto sender = tuio::Sender::start(scene_q(), sender_config(300), to({port}));
+  ASSERT_TRUE(sender.ok()) << sender.error().message;
+  Crowd crowd(300, 4);
+  const ViewPtr still = crowd.frame(0);  // the same frame every tick: nobody moves
+  const Quantization q = scene_q();
+  const auto start = Clock::now();
+  const auto now_s = [&] { return std::chrono::duration<double>(Clock::now() - start).count(); };
+  int tick = 0;
+  const auto step = [&] {
+    (*sender)->submit(still, now_s());
+    EXPECT_TRUE((*sender)->wait_idle(10.0));
+    ++tick;
+    std::this_thread::sleep_for(16ms);
+  };
+  while (tick < 10) step();  // every agent's set went out before anyone listened
+  OscReceiver rx(port);
+  ASSERT_EQ(rx.port(), port);
+  const double joined_s = now_s();
+  std::map<int32_t, std::pair<float, float>> got;  // session id → x y from its set
+  while (got.size() < still->agents.size() && now_s() - joined_s < 1.5) {
+    step();
+    for (const OscDatagram& d : rx.drain(1ms, 50ms)) {
+      if (!d.bundle) continue;
+      for (size_t k = 2; k + 1 < d.messages.size(); ++k) {
+        const auto& m = d.messages[k];
+        const size_t x = m.path == "/tuio/2Dcur" ? 2 : 3;  // 2Dobj: class id before x
+        got[m.i(1)] = {m.f(x), m.f(x + 1)};
+      }
+    }
+  }
+  const double took_s = now_s() - joined_s;
+  EXPECT_LE(took_s, 1.3) << "within about the 1 s resend";
+  ASSERT_EQ(got.size(), still->agents.size());
+  for (const AgentState& a : still->agents) {
+    const auto it = got.find(tuio::session_id(a.id));
+    ASSERT_NE(it, got.end()) << a.id;
+    EXPECT_NEAR(it->second.first, q.x_of(a) / 60.0f, 1e-4f);
+    EXPECT_NEAR(it->second.second, 1.0f - q.y_of(a) / 40.0f, 1e-4f);
+  }
+  std::printf("late receiver: all %zu agents after %.2f s\n", got.size(), took_s);
 }
 
 // Whether this machine can route to `ip` at all (a container with only loopback cannot).

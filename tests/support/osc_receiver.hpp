@@ -45,8 +45,10 @@ struct OscDatagram {
 
 class OscDecoder {
 public:
-  OscDecoder() {
-    server_ = lo_server_new_with_proto(nullptr, LO_UDP, &OscDecoder::on_error);
+  // port: "" lets liblo choose.
+  explicit OscDecoder(const std::string& port = "") {
+    server_ = lo_server_new_with_proto(port.empty() ? nullptr : port.c_str(), LO_UDP,
+                                       &OscDecoder::on_error);
     if (server_ == nullptr) throw std::runtime_error("liblo: no server");
     lo_server_add_method(server_, nullptr, nullptr, &OscDecoder::on_message, this);
     lo_server_add_bundle_handlers(server_, &OscDecoder::on_bundle_start, &OscDecoder::on_bundle_end,
@@ -121,16 +123,22 @@ private:
   OscDatagram current_;
 };
 
-// A UDP receiver on 127.0.0.1 (liblo picks the port); reads raw datagrams, decodes with liblo.
-// A thread of its own reads the socket all the time, so a large frame (5,000 agents: ~430 kB
-// in ~110 datagrams) is not lost to a receive buffer the kernel caps (net.core.rmem_max is
-// 208 KiB by default) while the test waits for the sender before it drains.
+// A UDP receiver (liblo picks the port unless told one); reads raw datagrams, decodes with
+// liblo. A thread of its own reads the socket all the time, emptying it on each wake-up, so a
+// large frame (5,000 agents: ~430 kB in ~110 datagrams) is not lost to a receive buffer the
+// kernel caps (net.core.rmem_max is 208 KiB by default) while the test waits for the sender.
 class OscReceiver {
 public:
-  OscReceiver() : fd_(lo_server_get_socket_fd(decoder_.server())) {
+  explicit OscReceiver(int port = 0)
+      : decoder_(port > 0 ? std::to_string(port) : std::string()),
+        fd_(lo_server_get_socket_fd(decoder_.server())) {
     port_ = lo_server_get_port(decoder_.server());
-    int size = 8 << 20;  // as much as the kernel allows
+    int size = 8 << 20;  // as much as the kernel allows (capped by net.core.rmem_max)
     setsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &size, sizeof size);
+    socklen_t len = sizeof size;
+    if (getsockopt(fd_, SOL_SOCKET, SO_RCVBUF, &size, &len) == 0) {
+      rcvbuf_ = static_cast<size_t>(size) / 2;  // Linux reports twice what it counts as data
+    }
     reader_ = std::thread([this] { read_loop(); });
   }
   ~OscReceiver() {
@@ -140,6 +148,8 @@ public:
   OscReceiver(const OscReceiver&) = delete;
   OscReceiver& operator=(const OscReceiver&) = delete;
   [[nodiscard]] int port() const { return port_; }
+  // The receive buffer the kernel granted, in bytes of data (about).
+  [[nodiscard]] size_t receive_buffer() const { return rcvbuf_; }
 
   // Every datagram received so far and arriving until `quiet` passes with nothing new, or
   // `limit` passes.
@@ -167,11 +177,17 @@ private:
     while (!stop_) {
       pollfd p{fd_, POLLIN, 0};
       if (poll(&p, 1, 20) <= 0) continue;
-      const ssize_t n = recv(fd_, buf.data(), buf.size(), MSG_DONTWAIT);
-      if (n < 0) continue;
+      std::vector<std::vector<uint8_t>> got;
+      // Everything queued now, not one datagram per wake-up: bounded by the buffer's content.
+      for (int k = 0; k < 4096; ++k) {
+        const ssize_t n = recv(fd_, buf.data(), buf.size(), MSG_DONTWAIT);
+        if (n < 0) break;
+        got.emplace_back(buf.begin(), buf.begin() + n);
+      }
+      if (got.empty()) continue;
       {
         const std::lock_guard lock(mutex_);
-        queue_.emplace_back(buf.begin(), buf.begin() + n);
+        for (auto& g : got) queue_.push_back(std::move(g));
       }
       arrived_.notify_one();
     }
@@ -180,6 +196,7 @@ private:
   OscDecoder decoder_;  // the test's thread only: liblo's parser keeps state
   int fd_ = -1;
   int port_ = 0;
+  size_t rcvbuf_ = 0;
   std::mutex mutex_;
   std::condition_variable arrived_;
   std::vector<std::vector<uint8_t>> queue_;

@@ -481,6 +481,13 @@ TEST(TuioEncoder, AliveIsResentOnceASecondWhenNothingMoves) {
   enc.encode(still, 0.0, out);
   ASSERT_EQ(out.size(), 2u);  // both sources announce themselves
   int32_t last = parse_bundle(decode_all(out)[0]).fseq;
+  std::map<int32_t, std::vector<float>> first;  // id → x y of its first set
+  for (const auto& d : decode_all(out)) {
+    const Bundle b = parse_bundle(d);
+    const size_t x = b.profile == "/tuio/2Dcur" ? 2 : 3;  // 2Dobj: a class id before x
+    for (const OscMessage& m : b.sets) first[m.i(1)] = {m.f(x), m.f(x + 1)};
+  }
+  ASSERT_EQ(first.size(), 2u);
   std::vector<double> resent_at;
   for (int tick = 1; tick <= 200; ++tick) {  // 60 Hz frames, 3.3 s
     out.clear();
@@ -490,8 +497,15 @@ TEST(TuioEncoder, AliveIsResentOnceASecondWhenNothingMoves) {
     ASSERT_EQ(out.size(), 2u);
     for (const auto& d : decode_all(out)) {
       const Bundle b = parse_bundle(d);
-      EXPECT_TRUE(b.sets.empty()) << "nothing moved: alive only";
-      EXPECT_EQ(b.alive.size(), 1u);
+      // Nothing moved, yet every live id has its set again: a reference client that started
+      // late (or lost the first datagram) creates it only from a set.
+      ASSERT_EQ(b.alive.size(), 1u);
+      ASSERT_EQ(b.sets.size(), 1u);
+      EXPECT_EQ(b.sets[0].i(1), b.alive[0]);
+      ASSERT_TRUE(first.contains(b.alive[0]));
+      const size_t x = b.profile == "/tuio/2Dcur" ? 2 : 3;
+      EXPECT_EQ(b.sets[0].f(x), first[b.alive[0]][0]);
+      EXPECT_EQ(b.sets[0].f(x + 1), first[b.alive[0]][1]);
       EXPECT_GT(b.fseq, last);
     }
     last = parse_bundle(decode_all(out)[0]).fseq;
@@ -508,6 +522,49 @@ TEST(TuioEncoder, AliveIsResentOnceASecondWhenNothingMoves) {
   EXPECT_EQ(b.profile, "/tuio/2Dcur");
   ASSERT_EQ(b.sets.size(), 1u);
   EXPECT_GT(b.sets[0].f(6), 0.0f);  // it sped up
+}
+
+TEST(TuioEncoder, ASourceWhoseDatagramWasNotSentSendsEverySetNextFrame) {
+  const View still = make_view(
+      {{1, 0, 0, 0, 0, WireKind::Tracked}, {2, 3, 4, 0, 0, WireKind::Tracked}, {3, 5, 5}});
+  const View moved = make_view(
+      {{1, 0, 0, 0, 0, WireKind::Tracked}, {2, 3, 4, 0, 0, WireKind::Tracked}, {3, 6, 5}});
+  tuio::Encoder enc(scene_q(), config(10));
+  std::vector<std::vector<uint8_t>> out;
+  enc.encode(still, 0.0, out);
+  ASSERT_EQ(out.size(), 2u);
+  const Bundle people = parse_bundle(decode_all(out)[0]);
+  ASSERT_EQ(people.profile, "/tuio/2Dcur");
+  ASSERT_EQ(people.sets.size(), 2u);
+  enc.resend(0);  // the people's datagram did not go out
+  out.clear();
+  enc.encode(still, 0.1, out);  // nothing moved, the alive resend is far off
+  ASSERT_EQ(out.size(), 1u) << "only the source that was not sent";
+  const Bundle again = parse_bundle(decode_all(out)[0]);
+  EXPECT_EQ(again.profile, "/tuio/2Dcur");
+  EXPECT_EQ(again.alive, people.alive);
+  ASSERT_EQ(again.sets.size(), 2u);
+  for (const OscMessage& m : people.sets) {
+    const OscMessage* r = set_of(again, m.i(1));
+    ASSERT_NE(r, nullptr);
+    EXPECT_EQ(r->f(2), m.f(2));
+    EXPECT_EQ(r->f(3), m.f(3));
+  }
+  out.clear();
+  enc.encode(still, 0.2, out);
+  EXPECT_TRUE(out.empty()) << "once sent, quiet again";
+  // A datagram's index counts this encode's datagrams: here the objects' is the only one.
+  enc.encode(moved, 0.3, out);
+  ASSERT_EQ(out.size(), 1u);
+  EXPECT_EQ(parse_bundle(decode_all(out)[0]).profile, "/tuio/2Dobj");
+  enc.resend(0);
+  enc.resend(5);  // no such datagram: ignored
+  out.clear();
+  enc.encode(moved, 0.4, out);
+  ASSERT_EQ(out.size(), 1u);
+  const Bundle objects = parse_bundle(decode_all(out)[0]);
+  EXPECT_EQ(objects.profile, "/tuio/2Dobj");
+  EXPECT_EQ(objects.sets.size(), 1u);
 }
 
 TEST(TuioEncoder, LeaversDropOutOfAliveAndSourcesStay) {
@@ -769,7 +826,10 @@ TEST(Tuio2, PeopleArePointersAgentsTokensEachWithBounds) {
                                  enc.source_name(k).size(), n, n, 2));
   }
 
-  // Nothing moves: nothing to send, until the alive resend a second later (frm and alv only).
+  // Nothing moves: nothing to send, until the resend a second later, which has every live id's
+  // ptr (tok) and bnd again (a TUIO 2.0 client too creates a pointer only from its message).
+  const Frame2 sent = parse_frame2(decode_all(out)[0]);
+  ASSERT_EQ(sent.components.size(), 1u);
   out.clear();
   enc.encode(view, 2.6, out);
   EXPECT_TRUE(out.empty());
@@ -777,9 +837,17 @@ TEST(Tuio2, PeopleArePointersAgentsTokensEachWithBounds) {
   ASSERT_EQ(out.size(), 2u);
   const Frame2 resend = parse_frame2(decode_all(out)[0]);
   EXPECT_EQ(resend.frame, 2);
-  EXPECT_TRUE(resend.components.empty());
   EXPECT_EQ(resend.alive, (std::vector<int32_t>{7}));
-  EXPECT_EQ(out[0].size(), tuio::bundle_bytes(tuio::Profile::Cursor, 24, 1, 0, 2));
+  ASSERT_EQ(resend.components.size(), 1u);
+  ASSERT_EQ(resend.bounds.size(), 1u);
+  EXPECT_EQ(resend.components[0].path, "/tuio2/ptr");
+  EXPECT_EQ(resend.components[0].i(0), 7);
+  EXPECT_EQ(resend.components[0].f(3), sent.components[0].f(3));
+  EXPECT_EQ(resend.components[0].f(4), sent.components[0].f(4));
+  EXPECT_EQ(resend.bounds[0].i(0), 7);
+  EXPECT_EQ(out[0].size(), tuio::bundle_bytes(tuio::Profile::Cursor, 24, 1, 1, 2));
+  const Frame2 tokens = parse_frame2(decode_all(out)[1]);
+  EXPECT_EQ(tokens.components.size(), tokens.alive.size());
 }
 
 TEST(Tuio2, FiveThousandAgentsSplitWithinTheLimit) {

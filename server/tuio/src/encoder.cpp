@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <numbers>
 
 #include "throng/tuio/osc.hpp"
@@ -242,8 +243,8 @@ void Encoder::place(const protocol::AgentState& a, Profile profile, int32_t cls,
       cls != t.class_id || a.team != t.sent.team;
   // Derivatives need every frame's state, sent or not; the first frame sets them.
   const Values v = values(a, t, time_s);
-  if (!changed) return;
   Source& s = sources_[t.source];
+  if (!changed && !s.full) return;
   s.pending.push_back(Pending{sid, cls, a.team, v});
   t.sent = a;
   t.class_id = cls;
@@ -253,7 +254,14 @@ void Encoder::place(const protocol::AgentState& a, Profile profile, int32_t cls,
 FrameStats Encoder::encode(const protocol::View& view, double time_s,
                            std::vector<std::vector<uint8_t>>& out) {
   ++frame_;
-  for (Source& s : sources_) s.pending.clear();
+  // A reference TUIO client creates a cursor or object on its first set, not from alive: the
+  // resend and a source whose last datagram did not go out carry every live id in set, so a
+  // receiver that starts late or lost a datagram sees agents that stand still.
+  for (Source& s : sources_) {
+    s.pending.clear();
+    s.full = s.resend_next || time_s - s.last_sent_s >= config_.alive_interval_s;
+    s.resend_next = false;
+  }
   FrameStats stats;
   const auto& agents = view.agents;
   const Profile people =
@@ -308,14 +316,18 @@ FrameStats Encoder::encode(const protocol::View& view, double time_s,
 
   bool any = false;
   for (Source& s : sources_) {
-    s.due = s.dirty || !s.pending.empty() || time_s - s.last_sent_s >= config_.alive_interval_s;
+    s.due = s.dirty || !s.pending.empty() || s.full;
     any = any || s.due;
   }
   stats.sources = sources_.size();
+  datagram_sources_.clear();
   if (!any) return stats;
-  ++fseq_;
-  for (Source& s : sources_) {
+  // Wraps to 1, not past INT32_MAX (0 and below read as "no order" to a receiver).
+  fseq_ = fseq_ == std::numeric_limits<int32_t>::max() ? 1 : fseq_ + 1;
+  for (uint32_t i = 0; i < sources_.size(); ++i) {
+    Source& s = sources_[i];
     if (!s.due) continue;
+    datagram_sources_.push_back(i);
     out.emplace_back();
     std::vector<uint8_t>& bytes = out.back();
     bytes.reserve(
@@ -333,6 +345,24 @@ FrameStats Encoder::encode(const protocol::View& view, double time_s,
     stats.sets += s.pending.size();
   }
   return stats;
+}
+
+void Encoder::resend(size_t datagram) {
+  if (datagram >= datagram_sources_.size()) return;
+  Source& s = sources_[datagram_sources_[datagram]];
+  s.resend_next = true;
+  s.dirty = true;  // an alive change it carried is lost too
+}
+
+void Encoder::add_object_motion(Writer& w, const Values& v) {
+  w.add_float(v.x);
+  w.add_float(v.y);
+  w.add_float(v.angle);
+  w.add_float(v.vx);
+  w.add_float(v.vy);
+  w.add_float(v.turn_speed);
+  w.add_float(v.accel);
+  w.add_float(v.turn_accel);
 }
 
 void Encoder::write_bundle(const Source& s, std::vector<uint8_t>& out) {
@@ -382,14 +412,7 @@ void Encoder::write_bundle(const Source& s, std::vector<uint8_t>& out) {
       w.add_string("set");
       w.add_int(p.id);
       w.add_int(p.class_id);
-      w.add_float(v.x);
-      w.add_float(v.y);
-      w.add_float(v.angle);
-      w.add_float(v.vx);
-      w.add_float(v.vy);
-      w.add_float(v.turn_speed);
-      w.add_float(v.accel);
-      w.add_float(v.turn_accel);
+      add_object_motion(w, v);
     }
   }
   w.begin(address, "si");
@@ -441,14 +464,7 @@ void Encoder::write_bundle_v2(const Source& s, double time_s, std::vector<uint8_
       w.add_int(p.id);
       w.add_int(tu_id);
       w.add_int(p.class_id);
-      w.add_float(v.x);
-      w.add_float(v.y);
-      w.add_float(v.angle);
-      w.add_float(v.vx);
-      w.add_float(v.vy);
-      w.add_float(v.turn_speed);
-      w.add_float(v.accel);
-      w.add_float(v.turn_accel);
+      add_object_motion(w, v);
     }
     w.begin(kBoundsAddress, kBoundsTypes);
     w.add_int(p.id);

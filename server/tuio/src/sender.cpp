@@ -328,7 +328,7 @@ void Sender::run() {
   idle_.notify_all();
 }
 
-void Sender::send_one(Dest& d, std::span<const uint8_t> bytes) {
+Transport::Outcome Sender::send_one(Dest& d, std::span<const uint8_t> bytes) {
   const Clock::time_point start = Clock::now();
   const Transport::Outcome o = d.transport->send(bytes);
   c_.send_ns.fetch_add(ns_since(start), std::memory_order_relaxed);
@@ -348,6 +348,7 @@ void Sender::send_one(Dest& d, std::span<const uint8_t> bytes) {
       c_.failed.fetch_add(1, std::memory_order_relaxed);
       break;
   }
+  return o;
 }
 
 uint64_t Sender::send_frame(Dest& d, const protocol::View& view, double time_s) {
@@ -375,7 +376,7 @@ uint64_t Sender::send_frame(Dest& d, const protocol::View& view, double time_s) 
       in_burst = 0;
     }
     const Clock::time_point sent = Clock::now();
-    send_one(d, bytes);
+    if (send_one(d, bytes) != Transport::Outcome::Sent) d.encoder.resend(i);
     busy_ns += ns_since(sent);
     in_burst += bytes.size();
   }

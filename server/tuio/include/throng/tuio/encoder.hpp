@@ -23,9 +23,12 @@
 //
 // Per frame a source sends a bundle when its alive list changed or one of its agents moved
 // (set holds exactly those agents, quantized state compared with what was last sent), and
-// otherwise once every alive_interval_s (alive, no set: TUIO's "resend alive when nothing
-// moves"). fseq counts frames that sent anything: strictly increasing, shared by the bundles
-// of one frame. Arguments are int32 and float32 only (strict receivers drop doubles).
+// otherwise once every alive_interval_s: then (and on the frame after one of its datagrams
+// could not be sent, resend()) with a set for every live id, since reference clients create a
+// cursor or object only on its set and a receiver that started late or lost a datagram would
+// never see an agent that stands still. fseq counts frames that sent anything: increasing
+// (wrapping to 1 after INT32_MAX), shared by the bundles of one frame. Arguments are int32 and
+// float32 only (strict receivers drop doubles).
 
 #include <cstddef>
 #include <cstdint>
@@ -39,6 +42,8 @@
 #include "throng/sim/status.hpp"
 
 namespace throng::tuio {
+
+class Writer;  // osc.hpp
 
 // Metres in the scene → TUIO's unit square. u = (x - min_x) / width, v = (y - min_y) / height,
 // v → 1 - v when flip_y (TUIO's origin is the top left, y down; the scene's y points up), then
@@ -136,6 +141,10 @@ public:
   // Scene metres → TUIO coordinates (the configured mapping).
   [[nodiscard]] std::pair<float, float> normalise(float x_m, float y_m) const;
 
+  // The caller could not send datagram `index` of the last encode() (counting from the first
+  // it appended): its source sends every live id in set next frame.
+  void resend(size_t index);
+
   [[nodiscard]] int32_t fseq() const { return fseq_; }  // last one sent; 0 before the first
   [[nodiscard]] size_t source_count() const { return sources_.size(); }
   [[nodiscard]] const std::string& source_name(size_t index) const { return sources_[index].name; }
@@ -145,6 +154,9 @@ private:
   struct Values {  // one agent's TUIO set arguments
     float x = 0, y = 0, vx = 0, vy = 0, angle = 0, turn_speed = 0, accel = 0, turn_accel = 0;
   };
+  // x y angle, velocity, rotation speed, acceleration, rotation acceleration: the arguments a
+  // 1.1 2Dobj set and a 2.0 tok share after their ids.
+  static void add_object_motion(Writer& w, const Values& v);
   struct Pending {  // a set message of this frame
     int32_t id = 0;
     int32_t class_id = 0;
@@ -159,6 +171,8 @@ private:
     std::vector<Pending> pending;  // this frame's set messages
     bool dirty = false;            // alive changed (or new source) since the last bundle
     bool due = false;              // sends a bundle this frame
+    bool full = false;             // this frame's bundle has a set for every live id
+    bool resend_next = false;      // a datagram of it was not sent: full next frame
     double last_sent_s = -1e300;
   };
   struct Track {
@@ -191,7 +205,8 @@ private:
   std::unordered_map<uint32_t, Track> tracks_;  // by wire id
   uint64_t frame_ = 0;
   int32_t fseq_ = 0;
-  std::string types_;  // scratch: the alive message's type tags
+  std::vector<uint32_t> datagram_sources_;  // the last encode's datagrams' sources, in order
+  std::string types_;                       // scratch: the alive message's type tags
 };
 
 // Show-control events as plain OSC messages (not TUIO):

@@ -143,7 +143,7 @@ private:
   void run();
   // Encodes and sends one frame to one destination; returns the ns spent (pauses not counted).
   uint64_t send_frame(Dest& d, const protocol::View& view, double time_s);
-  void send_one(Dest& d, std::span<const uint8_t> bytes);
+  Transport::Outcome send_one(Dest& d, std::span<const uint8_t> bytes);
 
   std::vector<Dest> dests_;
   std::vector<std::string> names_;
