@@ -340,8 +340,8 @@ TEST(TuioInput, BadBundlesAreDroppedWholeAndCounted) {
     lo_message_add(b.add(), "si", "fseq", 12);
     expect_drop(b.bytes(), InputDrop::BadValue);
   }
-  expect_drop(cur_bundle({{1, 0.9f, 0.9f}}, 10), InputDrop::Fseq);  // repeated
-  expect_drop(cur_bundle({{1, 0.9f, 0.9f}}, 5), InputDrop::Fseq);   // late
+  expect_drop(cur_bundle({{1, 0.9f, 0.9f}}, 9), InputDrop::Fseq);  // late by one
+  expect_drop(cur_bundle({{1, 0.9f, 0.9f}}, 5), InputDrop::Fseq);  // late
   {
     std::vector<Cur> many;
     for (int32_t i = 0; i < 257; ++i) many.push_back({i, 0.5f, 0.5f});
@@ -357,9 +357,22 @@ TEST(TuioInput, BadBundlesAreDroppedWholeAndCounted) {
     EXPECT_EQ(c.drops[k], expected) << tuio::input_drop_name(why);
   }
 
-  // fseq −1 (redundant) is taken; a jump back by more than 100 is a restart: new people.
-  ASSERT_FALSE(d.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, -1), 0.2));
+  // As the reference clients: an equal fseq is taken (the same frame again), and 0 and below
+  // (−1: "redundant") are unordered: taken, and they do not move the last fseq (10).
+  ASSERT_FALSE(d.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, 10), 0.2));
   EXPECT_EQ(d.sources().begin()->second.sequence, 2u);
+  ASSERT_FALSE(d.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, -1), 0.2));
+  ASSERT_FALSE(d.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, 0), 0.2));
+  EXPECT_EQ(d.sources().begin()->second.sequence, 4u);
+  EXPECT_EQ(d.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, 9), 0.2), InputDrop::Fseq);
+  // A source that has only sent unordered bundles takes any fseq.
+  {
+    tuio::InputDecoder fresh(scene_input());
+    ASSERT_FALSE(fresh.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, 0), 0.2));
+    ASSERT_FALSE(fresh.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, 50), 0.2));
+    EXPECT_EQ(fresh.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, 49), 0.2), InputDrop::Fseq);
+  }
+  // A jump back by more than 100 is a restart: new people.
   ASSERT_FALSE(d.receive(from, cur_bundle({{4, 0.3f, 0.3f}}, 11), 0.3));
   ASSERT_FALSE(d.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, 200), 0.4));
   ASSERT_FALSE(d.receive(from, cur_bundle({{1, 0.3f, 0.3f}}, 2), 0.5));

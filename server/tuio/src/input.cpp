@@ -170,14 +170,16 @@ std::optional<InputDrop> InputDecoder::apply(std::string_view sender, double now
   auto it = state_.find(key);
   if (it == state_.end() && state_.size() >= config_.max_sources) return InputDrop::TooManySources;
   bool restart = false;
-  if (it != state_.end() && fseq != -1 && it->second.has_fseq) {
+  // As the reference clients: frames are ordered only by a positive fseq (0 and below, -1 the
+  // "redundant bundle" among them, are unordered) and an equal one is the same frame again.
+  if (it != state_.end() && fseq > 0 && it->second.has_fseq) {
     const int64_t behind = int64_t{it->second.last_fseq} - fseq;
-    if (behind >= 0 && behind <= kFseqRestart) return InputDrop::Fseq;
+    if (behind > 0 && behind <= kFseqRestart) return InputDrop::Fseq;
     restart = behind > kFseqRestart;
   }
   if (it == state_.end()) it = state_.emplace(key, State{}).first;
   State& st = it->second;
-  if (fseq != -1) {
+  if (fseq > 0) {
     st.last_fseq = fseq;
     st.has_fseq = true;
   }

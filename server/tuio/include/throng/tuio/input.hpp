@@ -15,8 +15,9 @@
 //   wrong_types       a known command with the wrong argument types, or an unknown command
 //   incomplete        no alive or no fseq, or either of them twice
 //   bad_value         a position or velocity that is not finite, a source name too long
-//   fseq              fseq not after the source's last one (late or repeated); -1 (TUIO's
-//                     "redundant bundle") is accepted, and a jump back by more than
+//   fseq              a positive fseq below the source's last positive one (late); equal is
+//                     accepted (the same frame again), 0 and below (-1: TUIO's "redundant
+//                     bundle") are unordered and accepted, and a jump back by more than
 //                     kFseqRestart counts as the tracker restarting, not as late
 //   too_many_sources  a new source beyond max_sources
 //   too_many_cursors  an alive list longer than max_cursors
