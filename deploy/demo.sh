@@ -12,7 +12,8 @@
 #
 # THRONG_DEMO_SECONDS (default 20) sets the length; THRONG_DEMO_SECONDS=0 runs the server
 # until Ctrl-C (with --window, until the window is closed). --window is the script's own;
-# every other argument goes to throng-server.
+# every other argument goes to throng-server. The server also serves the browser spectator on
+# a free HTTP port (--http 0); the script prints its address.
 #
 # The client records 1280x720 at 20 fps without MSAA (THRONG_DEMO_SIZE, THRONG_DEMO_FPS,
 # THRONG_DEMO_MSAA; discs and text are antialiased in their shaders, and 4x MSAA costs
@@ -66,7 +67,7 @@ server_seconds=()
 # The log exists before the server starts: tee creates it only when it gets round to it, and
 # reading a missing file would end the script here (set -e, pipefail).
 : > "${tmp}/server.log"
-"${server}" --scene content/scenes/plaza.json "${server_seconds[@]}" --port 0 \
+"${server}" --scene content/scenes/plaza.json "${server_seconds[@]}" --port 0 --http 0 \
   "${server_args[@]}" 2> >(tee "${tmp}/server.log" >&2) &
 server_pid=$!
 port=""
@@ -77,6 +78,17 @@ for _ in $(seq 1 300); do
   kill -0 "${server_pid}" 2>/dev/null || break
   sleep 0.1
 done
+
+http_port=""
+for _ in $(seq 1 30); do  # logged just after the game port
+  http_port="$(sed -n 's/.*http listening on [0-9.]*:\([0-9]*\).*/\1/p' "${tmp}/server.log" |
+    head -1 || true)"
+  [[ -n "${http_port}" || -z "${port}" ]] && break
+  sleep 0.1
+done
+if [[ -n "${http_port}" ]]; then
+  echo "demo: watch in a browser at http://127.0.0.1:${http_port}/ (metrics at /metrics)"
+fi
 
 mkdir -p out
 rm -f out/demo.mp4 out/demo.png
