@@ -2,7 +2,10 @@
 # connections to the net::Server, and a Beast client on 127.0.0.1 that decodes the stream.
 throng_test(throng_ws_tests LABEL integration
   SOURCES integration/ws_spectator_test.cpp integration/ws_http_upgrade_test.cpp
+          unit/ws_transport_test.cpp
   LIBS throng::net throng::ops throng::protocol throng::sim)
+# The unit tests reach the transport's internal headers (origin check, frame cost).
+target_include_directories(throng_ws_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/net/src)
 # GCC 12 with the sanitizers reports -Wmaybe-uninitialized inside Beast's parsers (as for
 # throng_ops_tests), a known false positive in the client code here.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

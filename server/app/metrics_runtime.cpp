@@ -142,6 +142,15 @@ ServerMetrics::ServerMetrics(MetricsOptions options)
   ws_bad_messages_ = must(
       r.add_counter("throng_ws_bad_messages_total",
                     "WebSocket messages dropped: text, unknown channel, bad frame, too large"));
+  static constexpr std::array<const char*, net::kWsRefusalCount> kWsRefusalNames = {
+      "pending", "full", "origin", "handshake", "bad_messages"};
+  for (size_t i = 0; i < net::kWsRefusalCount; ++i) {
+    ws_refusals_[i] = must(r.add_counter(
+        "throng_ws_refusals_total",
+        "WebSockets refused or closed early: pending (too many without a Hello), full "
+        "(max_ws_clients), origin (403), handshake (bad upgrade), bad_messages (too many)",
+        {{"reason", kWsRefusalNames[i]}}));
+  }
   encode_seconds_ = must(r.add_counter("throng_snapshot_encode_seconds_total",
                                        "Network-thread time spent encoding snapshots"));
   http_requests_ = must(r.add_counter("throng_http_requests_total", "HTTP requests answered"));
@@ -252,6 +261,8 @@ void ServerMetrics::update_net(const net::Counters& counters) {
   slow_disconnects_->set_total(static_cast<double>(counters.slow_disconnects));
   ws_clients_->set(static_cast<double>(counters.ws_clients));
   ws_bad_messages_->set_total(static_cast<double>(counters.ws_bad_messages));
+  for (size_t i = 0; i < net::kWsRefusalCount; ++i)
+    ws_refusals_[i]->set_total(static_cast<double>(counters.ws_refusals[i]));
   encode_seconds_->set_total(counters.encode_ms / 1000.0);
 }
 

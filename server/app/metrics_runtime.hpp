@@ -152,6 +152,7 @@ private:
   ops::Counter* slow_disconnects_ = nullptr;
   ops::Gauge* ws_clients_ = nullptr;  // WebSocket spectators (issue 8)
   ops::Counter* ws_bad_messages_ = nullptr;
+  std::array<ops::Counter*, net::kWsRefusalCount> ws_refusals_{};
   ops::Counter* encode_seconds_ = nullptr;
   // HTTP's own figures, copied from the server's stats at each scrape.
   ops::Counter* http_requests_ = nullptr;

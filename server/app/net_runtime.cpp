@@ -29,6 +29,14 @@ void add_net_options(CLI::App& app, NetOptions& o) {
   app.add_option("--max-clients", o.max_clients, "Connected clients at most")
       ->check(CLI::Range(1, 1'000'000))
       ->capture_default_str();
+  app.add_option("--max-ws-clients", o.max_ws_clients,
+                 "WebSocket spectators (on --http's /ws) at most, of --max-clients (0: none)")
+      ->check(CLI::Range(0, 1'000'000))
+      ->capture_default_str();
+  app.add_option("--http-allow-origin", o.http_allow_origins,
+                 "Web page origins (scheme://host[:port], comma-separated; * for any) that may "
+                 "open /ws besides the server's own page")
+      ->delimiter(',');
 }
 
 sim::Result<std::unique_ptr<Net>> start_net(const sim::SceneDesc& scene,
@@ -37,6 +45,8 @@ sim::Result<std::unique_ptr<Net>> start_net(const sim::SceneDesc& scene,
   config.bind_address = o.bind;
   config.port = o.port;
   config.max_clients = o.max_clients;
+  config.max_ws_clients = o.max_ws_clients;
+  config.ws_allowed_origins = o.http_allow_origins;
   config.snapshot_rate = o.snapshot_rate;
   config.budget_bps = o.budget_kbps * 1000;
   config.encrypt = o.encrypt;

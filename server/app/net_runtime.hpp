@@ -5,6 +5,7 @@
 #include <cstdint>
 #include <memory>
 #include <string>
+#include <vector>
 
 #include <CLI/CLI.hpp>
 
@@ -24,6 +25,8 @@ struct NetOptions {
   std::string operator_secret;  // also THRONG_OPERATOR_SECRET
   std::string vision_secret;    // also THRONG_VISION_SECRET; empty: no remote vision
   uint32_t max_clients = 2000;
+  uint32_t max_ws_clients = 256;                // WebSocket spectators, of max_clients
+  std::vector<std::string> http_allow_origins;  // pages of these origins may open /ws
 };
 
 void add_net_options(CLI::App& app, NetOptions& options);

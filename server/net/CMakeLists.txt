@@ -15,6 +15,7 @@ add_library(throng_net
   src/udp.cpp
   src/world_bridge.cpp
   src/ws_connection.cpp
+  src/ws_origin.cpp
 )
 add_library(throng::net ALIAS throng_net)
 target_include_directories(throng_net PUBLIC include PRIVATE src)

@@ -98,6 +98,44 @@ TEST_F(WsServerCliTest, ServesThePageAndStreamsToAWebSocketSpectator) {
   EXPECT_EQ(r.exit_code, 0) << r.output;
 }
 
+// --http-allow-origin and --max-ws-clients reach the server; refusals show on /metrics.
+TEST_F(WsServerCliTest, OriginsAndTheWebSocketCapFromTheCommandLine) {
+  ChildProcess p(
+      THRONG_SERVER_EXE,
+      {"--port", "0", "--http", "0", "--threads", "1", "--seconds", "60", "--http-allow-origin",
+       "http://a.example,http://b.example:81", "--max-ws-clients", "1"},
+      tmp_);
+  ASSERT_TRUE(p.wait_for_output("http listening on ", Clock::now() + 60s)) << p.output();
+  ASSERT_TRUE(p.wait_for_output("running:", Clock::now() + 60s)) << p.output();
+  const auto http = logged_port(p.output(), "http listening on ");
+  ASSERT_TRUE(http.has_value()) << p.output();
+  p.drain();
+  {
+    throng::test::WsClient foreign(*http, 0, "/ws", "http://evil.example");
+    EXPECT_FALSE(foreign.ok());
+    EXPECT_EQ(foreign.status(), 403u);
+  }
+  throng::test::WsSpectator listed(*http, {}, 0, "http://b.example:81");
+  ASSERT_TRUE(listed.hello()) << p.output();
+  throng::test::WsSpectator second(*http, {}, 0, "http://a.example");
+  EXPECT_FALSE(second.hello());
+  ASSERT_TRUE(second.reject.has_value());
+  EXPECT_EQ(second.reject->code, throng::protocol::RejectCode::ServerFull);
+  std::string m;
+  const auto seen = Clock::now() + 10s;
+  while (Clock::now() < seen) {
+    m = http_get(*http, "/metrics").body;
+    if (metric(m, "throng_ws_refusals_total{reason=\"full\"}") == 1.0) break;
+    for (int i = 0; i < 10; ++i) listed.pump(10ms);
+  }
+  EXPECT_EQ(metric(m, "throng_ws_refusals_total{reason=\"origin\"}"), 1.0) << m;
+  EXPECT_EQ(metric(m, "throng_ws_refusals_total{reason=\"full\"}"), 1.0) << m;
+  EXPECT_EQ(metric(m, "throng_ws_refusals_total{reason=\"pending\"}"), 0.0) << m;
+  p.send_signal(SIGINT);
+  const auto r = p.wait(30000ms);
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+}
+
 TEST_F(WsServerCliTest, WithoutTheNetworkThePageIsServedAndThereIsNoSocket) {
   ChildProcess p(THRONG_SERVER_EXE,
                  {"--no-net", "--http", "0", "--threads", "1", "--seconds", "60"}, tmp_);

@@ -154,7 +154,7 @@ TEST_F(WsSpectatorTest, BandwidthBudgetHolds) {
   while (Clock::now() - t0 < 4s) c->pump(20ms);
   const double seconds = std::chrono::duration<double>(Clock::now() - t0).count();
   // Received message bytes, plus the 2-4 bytes of WebSocket header per message the server
-  // counts too (bounded here by the kWsOverheadBytes it charges per part).
+  // counts too (bounded here by the header it charges per part).
   const double bits = static_cast<double>(c->ws.bytes_received() - bytes0) * 8.0;
   const double allowed =
       config.budget_bps * (seconds + 0.5) + 8.0 * static_cast<double>(c->largest_snapshot_bytes);
@@ -335,7 +335,7 @@ TEST_F(WsSpectatorTest, SlowReaderIsDisconnectedAndCounted) {
 
 TEST_F(WsSpectatorTest, NoHelloInTimeIsClosed) {
   net::ServerConfig config;
-  config.handshake_timeout_s = 0.3;
+  config.ws_hello_timeout_s = 0.3;  // a WebSocket's own, shorter than TCP's (10 s here)
   start(config);
   auto c = spectator();
   const auto t0 = Clock::now();
@@ -345,6 +345,150 @@ TEST_F(WsSpectatorTest, NoHelloInTimeIsClosed) {
   EXPECT_EQ(c->bye->reason, protocol::ByeReason::Timeout);
   EXPECT_LT(Clock::now() - t0, 3s);
   EXPECT_EQ(counters().clients, 0u);
+}
+
+uint64_t refusals(const net::Counters& c, net::WsRefusal why) {
+  return c.ws_refusals[static_cast<size_t>(why)];
+}
+
+// A page that opens WebSockets and never says Hello takes only the WebSockets' own small
+// allowance: players, operators and vision still get in over TCP.
+TEST_F(WsSpectatorTest, SilentWebSocketsDoNotLockOutTcp) {
+  net::ServerConfig config;
+  config.max_clients = 2;
+  config.ws_hello_timeout_s = 60;  // they stay for the whole test
+  start(config);
+  constexpr int kOpened = 80;  // beyond max_clients plus TCP's 64 spare
+  std::vector<std::unique_ptr<WsClient>> silent;
+  int upgraded = 0;
+  for (int i = 0; i < kOpened; ++i) {
+    silent.push_back(std::make_unique<WsClient>(ws_port()));
+    if (silent.back()->ok()) ++upgraded;
+  }
+  EXPECT_LT(upgraded, kOpened) << "no allowance for WebSockets without a Hello";
+  EXPECT_GT(upgraded, 0);
+  EXPECT_TRUE(eventually([&] {
+    return refusals(counters(), net::WsRefusal::Pending) ==
+           static_cast<uint64_t>(kOpened - upgraded);
+  }));
+  RawClient tcp(server_->port(), quant_);
+  const auto r = tcp.hello(Role::Spectator);
+  EXPECT_TRUE(r.welcome.has_value()) << "a TCP client was locked out by silent WebSockets";
+  // Closing them makes room again.
+  silent.clear();
+  EXPECT_TRUE(eventually([&] {
+    WsSpectator c(ws_port(), quant_);
+    return c.ws.ok() && c.hello();
+  }));
+}
+
+TEST_F(WsSpectatorTest, WebSocketSessionsHaveTheirOwnCap) {
+  net::ServerConfig config;
+  config.max_clients = 3;
+  config.max_ws_clients = 1;
+  start(config);
+  auto first = spectator();
+  ASSERT_TRUE(first->hello());
+  auto second = spectator();
+  EXPECT_FALSE(second->hello());
+  ASSERT_TRUE(second->reject.has_value());
+  EXPECT_EQ(second->reject->code, protocol::RejectCode::ServerFull);
+  EXPECT_EQ(refusals(counters(), net::WsRefusal::Full), 1u);
+  RawClient tcp(server_->port(), quant_);
+  EXPECT_TRUE(tcp.hello(Role::Spectator).welcome.has_value()) << "TCP has room left";
+  EXPECT_EQ(counters().ws_clients, 1u);
+  EXPECT_TRUE(first->receive(3));
+}
+
+// Cross-site WebSocket hijacking (SPEC.md §11.1): a page of another origin gets 403.
+TEST_F(WsSpectatorTest, PagesOfOtherOriginsAreRefused) {
+  net::ServerConfig config;
+  config.ws_allowed_origins = {"http://kiosk.example:8080"};
+  start(config);
+  const std::string own = "http://127.0.0.1:" + std::to_string(ws_port());
+  for (const char* origin :
+       {"http://evil.example", "null", "http://127.0.0.1:1", "http://kiosk.example"}) {
+    WsClient c(ws_port(), 0, "/ws", origin);
+    EXPECT_FALSE(c.ok()) << origin;
+    EXPECT_EQ(c.status(), 403u) << origin;
+  }
+  EXPECT_TRUE(eventually([&] { return refusals(counters(), net::WsRefusal::Origin) == 4; }));
+  for (const std::string& origin : {std::string(), own, std::string("HTTP://KIOSK.example:8080")}) {
+    WsSpectator c(ws_port(), quant_, 0, origin);
+    ASSERT_TRUE(c.ws.ok()) << "'" << origin << "' refused";
+    EXPECT_TRUE(c.hello()) << origin;
+    EXPECT_TRUE(c.receive(2)) << origin;
+  }
+  EXPECT_EQ(refusals(counters(), net::WsRefusal::Origin), 4u);
+}
+
+TEST_F(WsSpectatorTest, AnyOriginWithAStar) {
+  net::ServerConfig config;
+  config.ws_allowed_origins = {"*"};
+  start(config);
+  WsSpectator c(ws_port(), quant_, 0, "http://elsewhere.example");
+  ASSERT_TRUE(c.ws.ok());
+  EXPECT_TRUE(c.hello());
+}
+
+// A client that keeps sending bad messages is closed, counted; a few are only dropped.
+TEST_F(WsSpectatorTest, ManyBadMessagesCloseTheConnection) {
+  start();
+  auto good = spectator();
+  ASSERT_TRUE(good->hello());
+  auto bad = spectator();
+  ASSERT_TRUE(bad->hello());
+  const std::vector<uint8_t> junk = {0x07, 1, 2, 3};
+  for (int i = 0; i < 10; ++i) EXPECT_TRUE(bad->ws.send_message(junk));
+  EXPECT_TRUE(eventually([&] { return counters().ws_bad_messages >= 10; }));
+  EXPECT_TRUE(bad->receive(2)) << "closed after a few bad messages";
+  for (int i = 0; i < 40 && !bad->ws.closed(); ++i) bad->ws.send_message(junk);
+  const auto until = Clock::now() + 4s;
+  while (!bad->ws.closed() && Clock::now() < until) bad->pump(50ms);
+  EXPECT_TRUE(bad->ws.closed());
+  EXPECT_EQ(refusals(counters(), net::WsRefusal::BadMessages), 1u);
+  EXPECT_TRUE(eventually([&] { return counters().ws_clients == 1; }));
+  EXPECT_TRUE(good->receive(3));
+}
+
+// A frame whose declared length is under §3.1's cap but more than the message holds is cut
+// (Truncated), not oversized: only a length over the cap is (SPEC.md §11.4).
+TEST_F(WsSpectatorTest, FrameLengthIsCheckedAgainstTheControlCap) {
+  start();
+  auto c = spectator();
+  ASSERT_TRUE(c->hello());
+  const auto declared = [](uint32_t n) {
+    return std::vector<uint8_t>{0x01,
+                                static_cast<uint8_t>(n),
+                                static_cast<uint8_t>(n >> 8),
+                                static_cast<uint8_t>(n >> 16),
+                                static_cast<uint8_t>(n >> 24),
+                                9};
+  };
+  const uint64_t cut0 = drops(counters(), Drop::Truncated);
+  const uint64_t over0 = drops(counters(), Drop::Oversized);
+  EXPECT_TRUE(c->ws.send_message(declared(100 * 1024)));  // between 64 KiB and the cap
+  EXPECT_TRUE(eventually([&] { return drops(counters(), Drop::Truncated) == cut0 + 1; }));
+  EXPECT_EQ(drops(counters(), Drop::Oversized), over0);
+  EXPECT_TRUE(c->ws.send_message(declared(protocol::kMaxFrameBytes + 1)));
+  EXPECT_TRUE(eventually([&] { return drops(counters(), Drop::Oversized) == over0 + 1; }));
+  EXPECT_TRUE(c->receive(2));
+}
+
+// A snapshot part too big for a datagram (the 255th part of a huge full view takes what is
+// left) is not sent, and counted, as over UDP; nothing of that snapshot goes out.
+TEST_F(WsSpectatorTest, OversizedPartIsDroppedAndCounted) {
+  net::ServerConfig config;
+  config.budget_bps = 200'000'000;  // the full view is affordable: only its size stops it
+  start(config, 60'000);
+  auto c = spectator();
+  ASSERT_TRUE(c->hello());
+  EXPECT_TRUE(eventually([&] { return counters().send_drops > 0; }, 8000ms))
+      << "the full view never overflowed its last part";
+  const auto until = Clock::now() + 1s;
+  while (Clock::now() < until) c->pump(20ms);
+  EXPECT_LE(c->ws.largest_message(), 1 + protocol::kMaxDatagramBytes);
+  EXPECT_EQ(c->decode_failures, 0u);
 }
 
 // A WebSocket session's token opens no UDP stream: its snapshots are on the WebSocket only.

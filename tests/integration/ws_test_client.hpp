@@ -39,8 +39,10 @@ using WsMs = std::chrono::milliseconds;
 class WsClient {
 public:
   // Connects to 127.0.0.1:port and asks for an upgrade on `path`; ok() says whether it
-  // worked. A small `rcvbuf` (bytes) makes a slow reader fill up sooner.
-  explicit WsClient(uint16_t port, int rcvbuf = 0, const std::string& path = "/ws") {
+  // worked (status() is the answer's HTTP status). A small `rcvbuf` (bytes) makes a slow
+  // reader fill up sooner; `origin`, when not empty, is sent as a browser page's would be.
+  explicit WsClient(uint16_t port, int rcvbuf = 0, const std::string& path = "/ws",
+                    const std::string& origin = "") {
     namespace asio = boost::asio;
     boost::system::error_code ec;
     auto& sock = ws_.next_layer();
@@ -52,8 +54,14 @@ public:
     if (ec) return;
     ws_.binary(true);
     ws_.read_message_max(1u << 20);  // a Welcome carries the scene: up to 256 KiB
+    if (!origin.empty()) {
+      ws_.set_option(boost::beast::websocket::stream_base::decorator(
+          [origin](boost::beast::websocket::request_type& r) {
+            r.set(boost::beast::http::field::origin, origin);
+          }));
+    }
     bool done = false;
-    ws_.async_handshake("127.0.0.1:" + std::to_string(port), path,
+    ws_.async_handshake(response_, "127.0.0.1:" + std::to_string(port), path,
                         [&](boost::system::error_code e) {
                           done = true;
                           ec = e;
@@ -63,6 +71,8 @@ public:
   }
 
   [[nodiscard]] bool ok() const { return ok_; }
+  [[nodiscard]] unsigned status() const { return response_.result_int(); }
+  [[nodiscard]] size_t largest_message() const { return largest_; }
   [[nodiscard]] bool closed() const { return closed_; }
   [[nodiscard]] uint64_t bytes_received() const { return bytes_; }  // messages, channel byte in
 
@@ -110,6 +120,7 @@ public:
     const auto d = in_.cdata();
     const auto* p = static_cast<const uint8_t*>(d.data());
     bytes_ += d.size();
+    largest_ = std::max(largest_, d.size());
     return std::vector<uint8_t>(p, p + d.size());
   }
 
@@ -138,14 +149,17 @@ private:
   bool ok_ = false, closed_ = false, reading_ = false, ready_ = false;
   boost::system::error_code read_ec_;
   uint64_t bytes_ = 0;
+  size_t largest_ = 0;
+  boost::beast::websocket::response_type response_;
 };
 
 // The decoding spectator: control frames on channel 1, snapshot datagrams on channel 2.
 class WsSpectator {
 public:
   // `q`: the server's quantization; a default (invalid) one is taken from the Welcome.
-  explicit WsSpectator(uint16_t port, const protocol::Quantization& q = {}, int rcvbuf = 0)
-      : ws(port, rcvbuf), quant_(q) {}
+  explicit WsSpectator(uint16_t port, const protocol::Quantization& q = {}, int rcvbuf = 0,
+                       const std::string& origin = "")
+      : ws(port, rcvbuf, "/ws", origin), quant_(q) {}
 
   // Hello, then messages until a Welcome or a Reject (within 5 s).
   bool hello(protocol::Role role = protocol::Role::Spectator,

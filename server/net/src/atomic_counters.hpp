@@ -22,6 +22,7 @@ struct AtomicCounters {
   std::atomic<uint64_t> snapshot_ticks{0}, frames_coalesced{0}, budget_skips{0};
   std::atomic<uint64_t> per_client_views{0}, views_deferred{0};
   std::array<std::atomic<uint64_t>, protocol::kDropCount> drops{};
+  std::array<std::atomic<uint64_t>, kWsRefusalCount> ws_refusals{};
 
   static void add(std::atomic<uint64_t>& c, uint64_t n = 1) {
     c.fetch_add(n, std::memory_order_relaxed);
@@ -30,6 +31,8 @@ struct AtomicCounters {
     const auto i = static_cast<size_t>(reason);
     if (i < drops.size()) add(drops[i]);
   }
+
+  void refuse(WsRefusal why) { add(ws_refusals[static_cast<size_t>(why)]); }
 
   [[nodiscard]] Counters read() const {
     constexpr auto r = std::memory_order_relaxed;
@@ -59,6 +62,7 @@ struct AtomicCounters {
     c.per_client_views = per_client_views.load(r);
     c.views_deferred = views_deferred.load(r);
     for (size_t i = 0; i < drops.size(); ++i) c.drops[i] = drops[i].load(r);
+    for (size_t i = 0; i < ws_refusals.size(); ++i) c.ws_refusals[i] = ws_refusals[i].load(r);
     return c;
   }
 };

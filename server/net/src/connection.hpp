@@ -16,6 +16,7 @@
 #include <boost/asio/ip/tcp.hpp>
 
 #include "clock.hpp"
+#include "throng/net/server.hpp"
 #include "throng/protocol/control.hpp"
 
 namespace throng::net::detail {
@@ -40,6 +41,8 @@ public:
   virtual void on_bad_message(const std::shared_ptr<Connection>& c) = 0;
   // WebSocket only: snapshot `seq` has been written to the socket in full (its last part).
   virtual void on_snapshot_written(const std::shared_ptr<Connection>& c, uint16_t seq) = 0;
+  // WebSocket only: refused or closed early, for `why` (counted).
+  virtual void on_refused(const std::shared_ptr<Connection>& c, WsRefusal why) = 0;
 };
 
 class Connection : public std::enable_shared_from_this<Connection> {
@@ -64,7 +67,8 @@ public:
   [[nodiscard]] Clock::time_point opened() const { return opened_; }
   [[nodiscard]] Clock::time_point closing_since() const { return closing_since_; }
 
-  uint32_t session = 0;  // 0 until Welcome
+  uint32_t session = 0;        // 0 until Welcome
+  bool awaiting_hello = true;  // until its Hello is answered (Welcome or Reject)
 
 protected:
   Connection(ConnectionOwner& owner, const boost::asio::ip::tcp::socket& socket);

@@ -70,6 +70,16 @@ void Server::Impl::on_snapshot_written(const std::shared_ptr<Connection>& c, uin
   }
 }
 
+void Server::Impl::on_refused(const std::shared_ptr<Connection>&, WsRefusal why) {
+  counters.refuse(why);
+}
+
+void Server::Impl::hello_answered(Connection& c) {
+  if (!c.awaiting_hello) return;
+  c.awaiting_hello = false;
+  if (c.websocket()) --ws_awaiting_hello;
+}
+
 void Server::Impl::on_overflow(const std::shared_ptr<Connection>&) {
   detail::AtomicCounters::add(counters.slow_disconnects);
 }
@@ -79,12 +89,15 @@ void Server::Impl::on_closed(const std::shared_ptr<Connection>& c) {
     remove_session(c->session);
     c->session = 0;
   }
+  hello_answered(*c);
+  if (c->websocket()) --ws_connections;
   connections.erase(c);
   if (stopping && connections.empty()) io.stop();
 }
 
 void Server::Impl::reject(const std::shared_ptr<Connection>& c, protocol::RejectCode code,
                           std::string reason) {
+  hello_answered(*c);
   c->send(protocol::Reject{code, std::move(reason)});
   c->close_after_flush();
 }
@@ -129,8 +142,15 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
     return;
   }
   if (sessions.size() >= config.max_clients) {
+    if (c->websocket()) counters.refuse(WsRefusal::Full);
     reject(c, protocol::RejectCode::ServerFull,
            "server full: " + std::to_string(config.max_clients) + " clients");
+    return;
+  }
+  if (c->websocket() && counters.ws_clients.load() >= config.max_ws_clients) {
+    counters.refuse(WsRefusal::Full);
+    reject(c, protocol::RejectCode::ServerFull,
+           "server full: " + std::to_string(config.max_ws_clients) + " WebSocket spectators");
     return;
   }
   if (hello.role == protocol::Role::Operator &&
@@ -190,6 +210,7 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
   }
 
   const uint32_t id = s->id;
+  hello_answered(*c);
   c->session = id;
   sessions.emplace(id, std::move(s));
   counters.clients.fetch_add(1);

@@ -17,6 +17,7 @@
 #include "server_impl.hpp"
 #include "throng/net/websocket.hpp"
 #include "ws_connection.hpp"
+#include "ws_origin.hpp"
 
 namespace throng::net {
 
@@ -33,6 +34,10 @@ constexpr double kLingerLimitS = 2.0;  // a closing connection waits this long f
 // Connections that have not said Hello yet, beyond max_clients: enough for a burst of
 // legitimate connects, few enough that silent sockets cannot pile up.
 constexpr size_t kSpareConnections = 64;
+// WebSockets that have not said Hello yet: a page opens one and says Hello at once, so a few
+// are plenty; their own allowance, so that a page opening sockets it never uses cannot take
+// TCP's (players, the operator, vision), nor hold one long (ws_hello_timeout_s).
+constexpr size_t kSpareWebSockets = 16;
 // Kernel socket buffers: a snapshot tick to a thousand clients is several megabytes at once.
 constexpr int kUdpBufferBytes = 8 * 1024 * 1024;
 
@@ -54,7 +59,8 @@ sim::Status check_config(const ServerConfig& c, const protocol::Quantization& q)
   if (c.tcp_queue_bytes < 1024) return net_error("TCP queue below 1 KiB");
   const auto positive = [](double v) { return v > 0 && v < 1e7; };
   if (!positive(c.token_lifetime_s) || !positive(c.udp_timeout_s) ||
-      !positive(c.handshake_timeout_s) || !positive(c.stats_interval_s)) {
+      !positive(c.handshake_timeout_s) || !positive(c.stats_interval_s) ||
+      !positive(c.ws_hello_timeout_s)) {
     return net_error("timeouts and intervals must be positive numbers of seconds");
   }
   return sim::Status::success();
@@ -75,6 +81,7 @@ Server::Impl::Impl(const ServerConfig& c, const protocol::SceneInfo& s,
       housekeeping_timer(io),
       shutdown_timer(io),
       cache(q, counters) {
+  config.max_ws_clients = std::min(config.max_ws_clients, config.max_clients);
   ticks_per_snapshot = std::max<uint32_t>(1, q.tick_rate / std::max<uint16_t>(1, c.snapshot_rate));
   protocol::crypto_init();
   // A fresh secret per run: tokens from an earlier run (or another server) never verify.
@@ -168,18 +175,37 @@ void Server::Impl::accept() {
 }
 
 bool Server::Impl::room_for_connection() const {
-  return connections.size() < size_t{config.max_clients} + kSpareConnections;
+  return connections.size() - ws_connections < size_t{config.max_clients} + kSpareConnections;
 }
 
-// TCP and WebSocket connections share the spare room for not-yet-Hello'd sockets, as their
-// sessions share max_clients.
+// WebSockets have room of their own, apart from TCP's: their sessions (max_ws_clients) and a
+// few not yet Hello'd; a refusal is counted, not answered (the socket closes as it goes).
 void Server::Impl::on_websocket(tcp::socket socket,
                                 boost::beast::http::request<boost::beast::http::empty_body> req) {
-  if (stopping || !room_for_connection()) return;  // the socket closes as it goes
+  if (stopping) return;
+  if (ws_awaiting_hello >= kSpareWebSockets) {
+    counters.refuse(WsRefusal::Pending);
+    return;
+  }
+  const auto header = [&](boost::beast::http::field f) {
+    const auto it = req.find(f);
+    return it == req.end() ? std::string_view()
+                           : std::string_view(it->value().data(), it->value().size());
+  };
+  const bool allowed =
+      detail::origin_allowed(header(boost::beast::http::field::origin),
+                             header(boost::beast::http::field::host), config.ws_allowed_origins);
   auto c = std::make_shared<detail::WsConnection>(std::move(socket), std::move(req), *this,
                                                   config.tcp_queue_bytes);
   connections.insert(c);
-  c->start();
+  ++ws_connections;
+  ++ws_awaiting_hello;
+  if (allowed) {
+    c->start();
+  } else {
+    counters.refuse(WsRefusal::Origin);
+    c->refuse(403, "this server's WebSocket is not for pages of that origin\n");
+  }
 }
 
 void Server::Impl::housekeeping() {
@@ -195,7 +221,8 @@ void Server::Impl::housekeeping() {
       if (c->closing()) {
         if (detail::seconds_between(c->closing_since(), now) > kLingerLimitS) c->close();
       } else if (c->session == 0 &&
-                 detail::seconds_between(c->opened(), now) > config.handshake_timeout_s) {
+                 detail::seconds_between(c->opened(), now) >
+                     (c->websocket() ? config.ws_hello_timeout_s : config.handshake_timeout_s)) {
         c->send(protocol::Bye{protocol::ByeReason::Timeout, "no Hello received in time"});
         c->close_after_flush();
       }

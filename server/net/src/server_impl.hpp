@@ -67,6 +67,8 @@ struct Server::Impl final : detail::ConnectionOwner {
   void on_closed(const std::shared_ptr<detail::Connection>& c) override;
   void on_bad_message(const std::shared_ptr<detail::Connection>& c) override;
   void on_snapshot_written(const std::shared_ptr<detail::Connection>& c, uint16_t seq) override;
+  void on_refused(const std::shared_ptr<detail::Connection>& c, WsRefusal why) override;
+  void hello_answered(detail::Connection& c);
   void on_hello(const std::shared_ptr<detail::Connection>& c, const protocol::Hello& hello);
   void reject(const std::shared_ptr<detail::Connection>& c, protocol::RejectCode code,
               std::string reason);
@@ -136,6 +138,8 @@ struct Server::Impl final : detail::ConnectionOwner {
   // Network thread only.
   std::unordered_set<std::shared_ptr<detail::Connection>> connections;
   std::unordered_map<uint32_t, std::unique_ptr<detail::Session>> sessions;
+  size_t ws_connections = 0;     // of `connections`, WebSockets
+  size_t ws_awaiting_hello = 0;  // of those, not answered a Hello yet
   detail::EncodeCache cache;
   std::vector<std::pair<const void*, uint32_t>> popularity;  // this frame: (view, clients)
   std::vector<detail::Session*> order;                       // this frame's streaming sessions

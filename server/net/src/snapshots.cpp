@@ -53,9 +53,11 @@ double ewma(double old, double sample) {
 // Wire bytes of an encoding sent to one client: its header per part (and tag when sealed;
 // channel byte and WebSocket frame header on a WebSocket).
 size_t wire_bytes(const detail::Session& s, const protocol::EncodedSnapshot& e, bool sealed) {
-  size_t per_part = protocol::kSnapshotHeaderBytes + (sealed ? protocol::kAeadTagBytes : 0);
-  if (s.transport == detail::Transport::WebSocket) per_part += detail::kWsOverheadBytes;
-  return e.bytes() + e.parts.size() * per_part;
+  const size_t per_part = protocol::kSnapshotHeaderBytes + (sealed ? protocol::kAeadTagBytes : 0);
+  if (s.transport != detail::Transport::WebSocket) return e.bytes() + e.parts.size() * per_part;
+  size_t total = 0;  // the frame header's size depends on each message's
+  for (const auto& part : e.parts) total += detail::ws_message_cost(per_part + part.size());
+  return total;
 }
 
 // How long a full snapshot may take to be acknowledged before another is sent: a
@@ -349,6 +351,18 @@ size_t Server::Impl::transmit_ws(detail::Session& s, const protocol::EncodedSnap
                                  const protocol::SnapshotPacketHeader& first) {
   const auto ws = s.ws.lock();
   if (!ws) return 0;
+  // A part too big for a datagram is dropped and counted as over UDP (the page refuses it
+  // as the §4 reader does). Here the whole snapshot stays back: its other parts could not be
+  // decoded without it, yet their being written would count it as acknowledged.
+  const size_t head_bytes = protocol::write_snapshot_header(first).size();
+  size_t oversized = 0;
+  for (const auto& part : enc.parts) {
+    if (head_bytes + part.size() > protocol::kMaxDatagramBytes) ++oversized;
+  }
+  if (oversized > 0) {
+    detail::AtomicCounters::add(counters.send_drops, oversized);
+    return 0;
+  }
   size_t bytes = 0;
   for (size_t i = 0; i < enc.parts.size(); ++i) {
     protocol::SnapshotPacketHeader h = first;
@@ -358,7 +372,7 @@ size_t Server::Impl::transmit_ws(detail::Session& s, const protocol::EncodedSnap
     auto datagram = std::make_shared<std::vector<uint8_t>>(head.size() + part.size());
     std::memcpy(datagram->data(), head.data(), head.size());
     if (!part.empty()) std::memcpy(datagram->data() + head.size(), part.data(), part.size());
-    bytes += datagram->size() + detail::kWsOverheadBytes;
+    bytes += detail::ws_message_cost(datagram->size());
     const bool last = i + 1 == enc.parts.size();
     // A full queue ends the connection (after this frame): the rest would go nowhere.
     if (!ws->send_datagram(std::move(datagram),

@@ -7,6 +7,7 @@
 #include <boost/asio/buffer.hpp>
 #include <boost/asio/post.hpp>
 #include <boost/beast/core/buffers_to_string.hpp>
+#include <boost/beast/http/write.hpp>
 #include <boost/beast/websocket/error.hpp>
 
 namespace throng::net::detail {
@@ -26,7 +27,7 @@ WsConnection::WsConnection(asio::ip::tcp::socket socket,
   ws_.next_layer().set_option(asio::ip::tcp::no_delay(true), ec);
   ws_.read_message_max(kMaxClientMessageBytes);
   ws_.binary(true);
-  ws_.auto_fragment(false);  // one message, one frame: the overhead kWsOverheadBytes counts
+  ws_.auto_fragment(false);  // one message, one frame: what ws_message_cost counts
   // No idle timeout and no pings of Beast's: the server's own timeouts (Hello, linger) apply,
   // and a spectator that is silent after its Hello is normal. The upgrade answer itself is
   // bounded by the Hello timeout (housekeeping closes connections without a session).
@@ -44,6 +45,7 @@ void WsConnection::start() {
                                  boost::system::error_code ec) {
     if (!self->open_) return;
     if (ec) {  // not a valid upgrade (Beast answered 400) or the peer left
+      self->owner_.on_refused(self, WsRefusal::Handshake);
       self->close();
       return;
     }
@@ -52,6 +54,21 @@ void WsConnection::start() {
     self->read();
     self->write();  // what was queued meanwhile; then the close, if one was asked for
   });
+}
+
+void WsConnection::refuse(unsigned status, std::string body) {
+  namespace http = beast::http;
+  refusal_ = std::make_unique<http::response<http::string_body>>(static_cast<http::status>(status),
+                                                                 request_.version());
+  refusal_->set(http::field::server, "throng");
+  refusal_->set(http::field::content_type, "text/plain; charset=utf-8");
+  refusal_->keep_alive(false);
+  refusal_->body() = std::move(body);
+  refusal_->prepare_payload();
+  begin_closing();  // housekeeping's linger bound covers a peer that does not read it
+  http::async_write(ws_.next_layer(), *refusal_,
+                    [self = std::static_pointer_cast<WsConnection>(shared_from_this())](
+                        boost::system::error_code, size_t) { self->close(); });
 }
 
 void WsConnection::read() {
@@ -75,29 +92,45 @@ void WsConnection::on_message() {
   const auto data = in_.cdata();
   const std::span<const uint8_t> bytes(static_cast<const uint8_t*>(data.data()), data.size());
   if (ws_.got_text() || bytes.empty() || bytes[0] != kWsControlChannel) {
-    owner_.on_bad_message(self);  // text, empty, channel 2 (server → client only), unknown
+    bad_message();  // text, empty, channel 2 (server → client only), unknown
     return;
   }
-  // Exactly one frame: its length must cover the rest of the message, no more, no less.
-  protocol::FrameParser parser(kMaxClientMessageBytes);
+  // Exactly one frame: its length must cover the rest of the message, no more, no less. The
+  // parser's cap is §3.1's, as on TCP (SPEC.md §11.4): a length under it that the message
+  // does not hold is a cut frame; the message itself is already at most 64 KiB.
+  protocol::FrameParser parser;
   parser.feed(bytes.subspan(1));
   auto next = parser.next();
   if (!next) {
     owner_.on_bad_frame(self, protocol::Drop::Truncated);
-    owner_.on_bad_message(self);
+    bad_message();
     return;
   }
   if (!*next) {
     owner_.on_bad_frame(self, next->error());
-    owner_.on_bad_message(self);
+    bad_message();
     return;
   }
   if (parser.buffered() != 0) {
     owner_.on_bad_frame(self, protocol::Drop::BadValue);  // trailing bytes after the frame
-    owner_.on_bad_message(self);
+    bad_message();
     return;
   }
   owner_.on_message(self, std::move(**next));
+}
+
+void WsConnection::bad_message() {
+  auto self = shared_from_this();
+  owner_.on_bad_message(self);
+  const auto now = Clock::now();
+  if (bad_count_ == 0 || seconds_between(bad_since_, now) > 1.0) {
+    bad_since_ = now;
+    bad_count_ = 0;
+  }
+  if (++bad_count_ > kMaxBadMessagesPerSecond) {
+    owner_.on_refused(self, WsRefusal::BadMessages);
+    close_after_flush();  // reads stop; what is queued still goes, then the close
+  }
 }
 
 bool WsConnection::send_frame(FramePtr frame) {
@@ -110,7 +143,7 @@ bool WsConnection::send_datagram(FramePtr datagram, std::optional<uint16_t> last
 
 bool WsConnection::enqueue(Out out) {
   if (!open_ || closing_ || failed_ || !out.bytes) return false;
-  const size_t size = out.bytes->size() + kWsOverheadBytes;
+  const size_t size = ws_message_cost(out.bytes->size());
   if (queued_bytes_ + size > queue_cap_) {
     // The peer is not reading. Closing now could pull the session out from under a caller
     // that is still using it (a snapshot tick), so the close runs next.
@@ -146,7 +179,7 @@ void WsConnection::write() {
     }
     const Out done = std::move(self->queue_.front());
     self->queue_.pop_front();
-    self->queued_bytes_ -= done.bytes->size() + kWsOverheadBytes;
+    self->queued_bytes_ -= ws_message_cost(done.bytes->size());
     if (done.seq) self->owner_.on_snapshot_written(self, *done.seq);
     if (self->open_) self->write();
   });

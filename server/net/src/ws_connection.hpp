@@ -8,7 +8,9 @@
 //   0x02  one snapshot datagram exactly as over UDP (server → client only, never sealed).
 // A message that is not one well-formed channel-1 frame is dropped and reported
 // (on_bad_message, plus on_bad_frame with the reason when the frame itself is malformed); one
-// over kMaxClientMessageBytes ends the connection, as an oversized TCP frame does.
+// over kMaxClientMessageBytes ends the connection, as an oversized TCP frame does, and so do
+// more than kMaxBadMessagesPerSecond bad ones within a second (on_refused): a page gone wrong
+// would otherwise cost the network thread a parse per message for as long as it likes.
 //
 // Writes go one message at a time (Beast allows one write in flight); when the last part of a
 // snapshot has been written the owner hears of it (on_snapshot_written): the stream is
@@ -25,6 +27,7 @@
 #include <boost/beast/core/flat_buffer.hpp>
 #include <boost/beast/http/empty_body.hpp>
 #include <boost/beast/http/message.hpp>
+#include <boost/beast/http/string_body.hpp>
 #include <boost/beast/websocket/stream.hpp>
 
 #include "connection.hpp"
@@ -35,8 +38,16 @@ inline constexpr uint8_t kWsControlChannel = 0x01;
 inline constexpr uint8_t kWsSnapshotChannel = 0x02;
 // Client messages: a Hello or a Bye is far below this; more is not a spectator talking.
 inline constexpr size_t kMaxClientMessageBytes = 64 * 1024;
-// Channel byte plus the WebSocket frame header of a server message (unmasked, ≤ 65535 bytes).
-inline constexpr size_t kWsOverheadBytes = 1 + 4;
+inline constexpr uint32_t kMaxBadMessagesPerSecond = 32;
+
+// What a server message of `bytes` (after the channel byte) costs on the wire: the channel
+// byte and the unmasked frame header, whose length field grows with the payload (RFC 6455
+// §5.2: 7 bits up to 125, then 16 bits up to 65535, then 64 bits).
+constexpr size_t ws_message_cost(size_t bytes) {
+  const size_t payload = bytes + 1;
+  const size_t header = payload < 126 ? 2 : payload <= 0xFFFF ? 4 : 10;
+  return payload + header;
+}
 
 class WsConnection final : public Connection {
 public:
@@ -45,6 +56,8 @@ public:
                ConnectionOwner& owner, size_t queue_bytes);
 
   void start() override;  // answers the upgrade, then reads
+  // Instead of start(): answers the upgrade request with `status` and closes.
+  void refuse(unsigned status, std::string body);
   void close_after_flush() override;
   void close() override;
   [[nodiscard]] bool websocket() const override { return true; }
@@ -65,6 +78,7 @@ private:
   void on_message();
   void write();
   void finish();  // the closing handshake, once the queue is empty
+  void bad_message();
 
   boost::beast::websocket::stream<boost::asio::ip::tcp::socket> ws_;
   boost::beast::http::request<boost::beast::http::empty_body> request_;
@@ -73,6 +87,9 @@ private:
   std::deque<Out> queue_;
   size_t queued_bytes_ = 0;
   uint8_t channel_ = 0;  // the channel byte of the message being written (its buffer)
+  std::unique_ptr<boost::beast::http::response<boost::beast::http::string_body>> refusal_;
+  Clock::time_point bad_since_{};  // the start of the second bad_count_ counts in
+  uint32_t bad_count_ = 0;
   bool accepted_ = false;
   bool writing_ = false;
   bool failed_ = false;  // overflowed: the close is posted, nothing more goes out

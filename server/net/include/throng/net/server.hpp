@@ -29,6 +29,9 @@ struct ServerConfig {
   std::string bind_address = "127.0.0.1";  // loopback unless told otherwise
   uint16_t port = 7777;                    // TCP and UDP; 0: any free port (tests)
   uint32_t max_clients = 2000;
+  // WebSocket spectators (SPEC.md §11), of max_clients (a larger figure counts as
+  // max_clients): a web page cannot fill the server that players, operators and vision use.
+  uint32_t max_ws_clients = 256;
   uint16_t snapshot_rate = 30;      // Hz; must divide the tick rate
   uint32_t budget_bps = 2'000'000;  // per client, UDP payload bits per second
   bool encrypt = false;             // AEAD-seal server → client datagrams
@@ -40,9 +43,13 @@ struct ServerConfig {
   double token_lifetime_s = 30.0;
   size_t tcp_queue_bytes = 1u << 20;  // per client; full → disconnect (slow reader)
   double udp_timeout_s = 10.0;        // no valid datagram for this long → session ends
-  double handshake_timeout_s = 10.0;  // Welcome → UDP handshake complete
-  double stats_interval_s = 1.0;      // ServerStats to every client
-  uint32_t baseline_window = 32;      // snapshots kept per client (Quake III keeps 32)
+  double handshake_timeout_s = 10.0;  // Welcome → UDP handshake complete (and TCP's Hello)
+  double ws_hello_timeout_s = 3.0;    // WebSocket upgrade → Hello (a browser sends it at once)
+  // Origins (scheme://host[:port]) whose pages may open the WebSocket besides the page's own
+  // (an Origin naming the request's Host); "*" allows any (SPEC.md §11.1).
+  std::vector<std::string> ws_allowed_origins;
+  double stats_interval_s = 1.0;  // ServerStats to every client
+  uint32_t baseline_window = 32;  // snapshots kept per client (Quake III keeps 32)
   // Each session's first snapshot seq. Only tests change it, to cross the u16 wrap (and the
   // seq 0xFFFF that is never used, SPEC.md §6.1) in seconds rather than 36 minutes.
   uint16_t first_snapshot_seq = 0;
@@ -83,11 +90,23 @@ using Command =
 
 struct WebSocketUpgrade;  // throng/net/websocket.hpp
 
+// Why a WebSocket was refused or closed early (Counters::ws_refusals).
+enum class WsRefusal : uint8_t {
+  Pending,      // the not-yet-Hello'd WebSockets' allowance was full: closed unanswered
+  Full,         // max_ws_clients sessions: Reject ServerFull at Hello
+  Origin,       // a page of another origin (403)
+  Handshake,    // not a valid upgrade, or the peer left before it was answered
+  BadMessages,  // too many bad messages within a second: closed
+  Count
+};
+inline constexpr size_t kWsRefusalCount = static_cast<size_t>(WsRefusal::Count);
+
 struct Counters {
   uint32_t clients = 0;     // sessions with a TCP connection
   uint32_t streaming = 0;   // sessions receiving snapshots: past the UDP handshake, or WebSocket
   uint32_t ws_clients = 0;  // sessions on a WebSocket (spectators; also in clients_by_role)
   uint64_t ws_bad_messages = 0;  // WebSocket messages dropped: text, bad channel, bad frame, size
+  std::array<uint64_t, kWsRefusalCount> ws_refusals{};  // by WsRefusal
   // Sessions by role, indexed by protocol::Role: spectator, player, operator, vision.
   std::array<uint32_t, 4> clients_by_role{};
   uint64_t track_sets = 0;            // TrackSets accepted from vision sessions
@@ -124,7 +143,8 @@ public:
   void send_operator_result(uint32_t session, const protocol::OperatorResult& result);
   void record_tick(double tick_ms, bool late);  // feeds ServerStats
   // From any thread (the HTTP server's): the connection is answered and served on the
-  // network thread. Refused (closed) beyond max_clients plus a few spare, or when stopping.
+  // network thread. Refused (closed unanswered, counted) when the few WebSockets that have
+  // not said Hello yet are all there may be, or when stopping; 403 for another origin's page.
   void adopt_websocket(WebSocketUpgrade&& upgrade);
   std::vector<Command> take_commands();
 
