@@ -11,6 +11,7 @@
 #include <cmath>
 #include <cstring>
 #include <numbers>
+#include <utility>
 #include <vector>
 
 #include <spdlog/spdlog.h>
@@ -134,7 +135,23 @@ sim::Result<std::unique_ptr<TuioInput>> TuioInput::start(const sim::SceneDesc& s
 
 TuioInput::TuioInput(int fd, uint16_t port, tuio::InputConfig config)
     : fd_(fd), port_(port), start_(std::chrono::steady_clock::now()), decoder_(std::move(config)) {
+  publish();
   reader_ = std::thread([this] { run(); });
+}
+
+void TuioInput::publish() {
+  auto next = std::make_shared<Snapshot>();
+  next->sources = decoder_.sources();
+  next->counters = decoder_.counters();
+  next->cursors = decoder_.cursor_count();
+  std::shared_ptr<const Snapshot> old;  // freed outside the lock
+  const std::lock_guard lock(mutex_);
+  old = std::exchange(published_, std::move(next));
+}
+
+std::shared_ptr<const TuioInput::Snapshot> TuioInput::snapshot() const {
+  const std::lock_guard lock(mutex_);
+  return published_;
 }
 
 TuioInput::~TuioInput() {
@@ -155,6 +172,7 @@ void TuioInput::run() {
     const int ready = ::poll(&p, 1, 50);  // also how soon a stop is seen
     if (ready < 0 && errno != EINTR) receive_errors_.fetch_add(1, std::memory_order_relaxed);
     // Drain what is there (bounded, so that a flood still lets a stop through).
+    bool changed = false;
     for (int k = 0; ready > 0 && k < 256; ++k) {
       sockaddr_storage from{};
       socklen_t from_length = sizeof from;
@@ -168,23 +186,22 @@ void TuioInput::run() {
       }
       // A datagram longer than the buffer came truncated: refuse it (an empty one is malformed).
       const auto size = static_cast<size_t>(n) <= buffer.size() ? static_cast<size_t>(n) : 0;
-      const std::string sender = sender_text(from);
-      const double now = now_s();
-      const std::lock_guard lock(mutex_);
-      (void)decoder_.receive(sender, std::span(buffer.data(), size), now);
+      (void)decoder_.receive(sender_text(from), std::span(buffer.data(), size), now_s());
+      changed = true;
     }
     if (const double now = now_s(); now - last_forget_s >= 1.0) {
       last_forget_s = now;
-      const std::lock_guard lock(mutex_);
       decoder_.forget_older_than(now, kForgetAfterS);
+      changed = true;
     }
+    if (changed) publish();
   }
 }
 
 void TuioInput::collect(fusion::TickTracks& out) {
   const double now = now_s();
-  const std::lock_guard lock(mutex_);
-  for (const auto& [name, source] : decoder_.sources()) {
+  const std::shared_ptr<const Snapshot> snap = snapshot();
+  for (const auto& [name, source] : snap->sources) {
     fusion::TrackSet set;
     set.camera = name;
     set.sequence = source.sequence;
@@ -199,18 +216,16 @@ void TuioInput::collect(fusion::TickTracks& out) {
 }
 
 tuio::InputCounters TuioInput::counters() const {
-  const std::lock_guard lock(mutex_);
-  return decoder_.counters();
+  return snapshot()->counters;
 }
 
 size_t TuioInput::source_count() const {
-  const std::lock_guard lock(mutex_);
-  return decoder_.sources().size();
+  return snapshot()->sources.size();
 }
 
 TuioInput::Figures TuioInput::figures() const {
-  const std::lock_guard lock(mutex_);
-  return {decoder_.counters(), decoder_.sources().size(), decoder_.cursor_count()};
+  const std::shared_ptr<const Snapshot> snap = snapshot();
+  return {snap->counters, snap->sources.size(), snap->cursors};
 }
 
 std::string TuioInput::summary() const {

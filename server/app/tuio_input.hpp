@@ -3,10 +3,11 @@
 // bundles from external trackers, each (sender, source) a camera for fusion, its cursors
 // tracks on the floor (server/tuio input.hpp does the decoding and the floor transform).
 //
-//   tracker ──UDP──▶ [socket] ─ reader thread: recv, strict parse, decode ─▶ sources (mutex)
-//                                                                              │
-//   tick thread: collect(tracks) ── copies each source's newest cursors ◀──────┘
-//                (a short lock, no socket, no wait) → director.tick(…, tracks)
+//   tracker ──UDP──▶ [socket] ─ reader thread: recv, strict parse, decode (its own decoder)
+//                                   │ after each batch: publish an immutable Snapshot
+//                                   ▼ (sources, counters: a pointer swap under the mutex)
+//   tick thread: collect(tracks) ── copies the pointer, then the newest cursors from it
+//                (no parsing behind a lock, no socket, no wait) → director.tick(…, tracks)
 //
 // A source's set is as old as the time since its bundle arrived (TUIO 1.1 carries no capture
 // time). A tracker that goes quiet keeps its last set, ageing, so fusion turns its people
@@ -19,6 +20,7 @@
 #include <chrono>
 #include <cstddef>
 #include <cstdint>
+#include <map>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -84,13 +86,22 @@ private:
     tuio::InputCounters counters;
     size_t sources = 0, cursors = 0;
   };
-  [[nodiscard]] Figures figures() const;  // one consistent reading, under the lock
+  [[nodiscard]] Figures figures() const;  // one consistent reading: one snapshot's
+  // What the reader had decoded after its last batch; never changed once published.
+  struct Snapshot {
+    std::map<std::string, tuio::InputSource> sources;
+    tuio::InputCounters counters;
+    size_t cursors = 0;
+  };
+  [[nodiscard]] std::shared_ptr<const Snapshot> snapshot() const;
+  void publish();  // reader thread
 
   int fd_ = -1;
   uint16_t port_ = 0;
   std::chrono::steady_clock::time_point start_;
+  tuio::InputDecoder decoder_;  // the reader thread's only
   mutable std::mutex mutex_;
-  tuio::InputDecoder decoder_;  // guarded by mutex_
+  std::shared_ptr<const Snapshot> published_;  // guarded by mutex_
   std::atomic<uint64_t> receive_errors_{0};
   std::atomic<bool> stop_{false};
 

@@ -2,18 +2,28 @@
 // key, unknown keys and bad values with their JSON path), and the director's events as show
 // control OSC on a TUIO frame, received by liblo on loopback.
 
+#include <arpa/inet.h>
+#include <netinet/in.h>
+#include <sys/socket.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <atomic>
 #include <chrono>
 #include <cstdio>
 #include <memory>
 #include <optional>
 #include <set>
 #include <string>
+#include <thread>
+#include <vector>
 
 #include <gtest/gtest.h>
 
 #include "support/osc_receiver.hpp"
 #include "throng/game/director.hpp"
 #include "throng/scene/scene_loader.hpp"
+#include "tuio_input.hpp"
 #include "tuio_runtime.hpp"
 
 namespace {
@@ -268,6 +278,113 @@ TEST(TuioLink, TheTickThreadOnlyTakesASnapshot) {
   // loaded machine (sanitizers, parallel tests) can preempt the thread mid-call.
   EXPECT_LT(shared_s / half, 0.02) << "a pointer handed over under a short lock";
   EXPECT_GT(link->counters().frames, 0u);
+}
+
+// The TUIO input's reader decodes on its own; the tick thread's collect() only takes the
+// newest published snapshot. While a tracker floods the socket with large bundles, every
+// collect() is quick and sees whole bundles: all cursors of a source from one frame (each
+// frame puts all its cursors at one u), its sequence never going back.
+TEST(TuioInputRuntime, CollectTakesAWholeSnapshotWhileTheReaderIsFlooded) {
+  throng::sim::SceneDesc scene;
+  scene.bounds = {{0, 0}, {10, 10}};
+  throng::app::TuioInputOptions options;
+  options.listen = "127.0.0.1:0";
+  auto input = throng::app::TuioInput::start(scene, options);
+  ASSERT_TRUE(input.ok()) << input.error().message;
+  ASSERT_NE(*input, nullptr);
+  throng::app::TuioInput& in = **input;
+
+  constexpr int kCursors = 200;
+  // fseq 0: unordered, so the tracker can send the same 500 frames round and round.
+  const auto bundle = [](int32_t frame) {
+    lo_bundle b = lo_bundle_new(LO_TT_IMMEDIATE);
+    const auto add = [&] {
+      lo_message m = lo_message_new();
+      lo_bundle_add_message(b, "/tuio/2Dcur", m);
+      return m;
+    };
+    lo_message_add(add(), "ss", "source", "flood");
+    lo_message alive = add();
+    lo_message_add_string(alive, "alive");
+    for (int32_t i = 0; i < kCursors; ++i) lo_message_add_int32(alive, i);
+    const float u = static_cast<float>(frame) / 1000.0f;
+    for (int32_t i = 0; i < kCursors; ++i) {
+      lo_message_add(add(), "sifffff", "set", i, u, static_cast<float>(i) / kCursors, 0.0f, 0.0f,
+                     0.0f);
+    }
+    lo_message_add(add(), "si", "fseq", 0);
+    size_t size = 0;
+    void* data = lo_bundle_serialise(b, nullptr, &size);
+    std::vector<uint8_t> out(static_cast<uint8_t*>(data), static_cast<uint8_t*>(data) + size);
+    std::free(data);
+    lo_bundle_free_recursive(b);
+    return out;
+  };
+  std::vector<std::vector<uint8_t>> frames;
+  for (int32_t f = 1; f <= 500; ++f) frames.push_back(bundle(f));
+
+  std::atomic<bool> stop{false};
+  std::atomic<uint64_t> sent{0};
+  std::thread tracker([&] {
+    const int fd = socket(AF_INET, SOCK_DGRAM, 0);
+    sockaddr_in to{};
+    to.sin_family = AF_INET;
+    to.sin_port = htons(in.port());
+    to.sin_addr.s_addr = htonl(INADDR_LOOPBACK);
+    for (size_t k = 0; !stop && k < 200000; ++k) {  // bounded: ~0.5 s at full speed anyway
+      const auto& d = frames[k % frames.size()];
+      if (k > 0 && k % frames.size() == 0) std::this_thread::sleep_for(1ms);
+      if (sendto(fd, d.data(), d.size(), 0, reinterpret_cast<const sockaddr*>(&to), sizeof to) >
+          0) {
+        sent.fetch_add(1);
+      }
+    }
+    close(fd);
+  });
+
+  double worst_s = 0, total_s = 0;
+  int collects = 0, with_cursors = 0;
+  uint64_t last_sequence = 0, last_bundles = 0;
+  const auto until = std::chrono::steady_clock::now() + 600ms;
+  while (std::chrono::steady_clock::now() < until) {
+    throng::fusion::TickTracks tracks;
+    const auto start = std::chrono::steady_clock::now();
+    in.collect(tracks);
+    const double s =
+        std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    worst_s = std::max(worst_s, s);
+    total_s += s;
+    ++collects;
+    ASSERT_LE(tracks.cameras.size(), 1u);
+    if (!tracks.cameras.empty()) {
+      const auto& set = tracks.cameras[0];
+      EXPECT_GE(set.sequence, last_sequence);
+      last_sequence = set.sequence;
+      if (!set.tracks.empty()) {
+        ++with_cursors;
+        EXPECT_EQ(set.tracks.size(), static_cast<size_t>(kCursors));
+        for (const auto& t : set.tracks) {
+          EXPECT_FLOAT_EQ(t.x, set.tracks[0].x) << "cursors of two frames in one set";
+        }
+      }
+    }
+    const uint64_t bundles = in.counters().bundles;
+    EXPECT_GE(bundles, last_bundles);
+    last_bundles = bundles;
+    std::this_thread::sleep_for(1ms);
+  }
+  stop = true;
+  tracker.join();
+  std::printf(
+      "flooded TUIO input: %llu bundles sent, %llu decoded; collect() %.1f us mean, "
+      "%.1f us worst over %d calls\n",
+      static_cast<unsigned long long>(sent.load()),
+      static_cast<unsigned long long>(in.counters().bundles), total_s / collects * 1e6,
+      worst_s * 1e6, collects);
+  EXPECT_GT(with_cursors, 0);
+  EXPECT_GT(in.counters().bundles, 10u);
+  // A copy of ~200 tracks: microseconds; loose, for a loaded machine or a sanitizer build.
+  EXPECT_LT(total_s / collects, 0.002);
 }
 
 }  // namespace
