@@ -567,6 +567,22 @@ TEST(TuioEncoder, ASourceWhoseDatagramWasNotSentSendsEverySetNextFrame) {
   EXPECT_EQ(objects.sets.size(), 1u);
 }
 
+TEST(TuioEncoder, FseqWrapsToOneAfterInt32Max) {
+  constexpr int32_t max = std::numeric_limits<int32_t>::max();
+  static_assert(tuio::next_fseq(max) == 1);  // never signed overflow (constexpr would refuse it)
+  EXPECT_EQ(tuio::next_fseq(0), 1);
+  EXPECT_EQ(tuio::next_fseq(41), 42);
+  EXPECT_EQ(tuio::next_fseq(max - 1), max);
+  EXPECT_EQ(tuio::next_fseq(max), 1);
+  // The encoder's frames use it: 1, 2, … from the first.
+  tuio::Encoder enc(scene_q(), config());
+  std::vector<std::vector<uint8_t>> out;
+  enc.encode(make_view({{1, 0, 0, 0, 0, WireKind::Tracked}}), 0.0, out);
+  EXPECT_EQ(enc.fseq(), 1);
+  enc.encode(make_view({{1, 1, 0, 0, 0, WireKind::Tracked}}), 0.1, out);
+  EXPECT_EQ(enc.fseq(), tuio::next_fseq(1));
+}
+
 TEST(TuioEncoder, LeaversDropOutOfAliveAndSourcesStay) {
   tuio::Encoder enc(scene_q(), config());
   std::vector<std::vector<uint8_t>> out;

@@ -2,7 +2,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <limits>
 #include <numbers>
 
 #include "throng/tuio/osc.hpp"
@@ -322,8 +321,7 @@ FrameStats Encoder::encode(const protocol::View& view, double time_s,
   stats.sources = sources_.size();
   datagram_sources_.clear();
   if (!any) return stats;
-  // Wraps to 1, not past INT32_MAX (0 and below read as "no order" to a receiver).
-  fseq_ = fseq_ == std::numeric_limits<int32_t>::max() ? 1 : fseq_ + 1;
+  fseq_ = next_fseq(fseq_);
   for (uint32_t i = 0; i < sources_.size(); ++i) {
     Source& s = sources_[i];
     if (!s.due) continue;

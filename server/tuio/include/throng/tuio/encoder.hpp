@@ -32,6 +32,7 @@
 
 #include <cstddef>
 #include <cstdint>
+#include <limits>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -116,6 +117,12 @@ uint64_t ntp_time_tag(double unix_s);
 // TUIO session id of an agent: its wire id (unique for the agent's life), in int32 range.
 constexpr int32_t session_id(uint32_t wire_id) {
   return static_cast<int32_t>(wire_id & 0x7fffffffu);
+}
+
+// The frame id after `fseq`: past INT32_MAX it wraps to 1, not to 0 or below (a receiver reads
+// those as unordered) and not into signed overflow.
+constexpr int32_t next_fseq(int32_t fseq) {
+  return fseq >= std::numeric_limits<int32_t>::max() || fseq < 0 ? 1 : fseq + 1;
 }
 
 struct FrameStats {
