@@ -100,11 +100,10 @@ struct Server::Impl final : detail::ConnectionOwner {
   SharedDecision shared_decision(detail::Session& s, const Frame& frame,
                                  const detail::SentSnapshot* base, double budget,
                                  double per_snapshot);
-  void transmit(detail::Session& s, const protocol::EncodedSnapshot& enc,
-                const detail::SentSnapshot* base, const Frame& frame, bool shared,
-                detail::DatagramBatch& batch);
+  void transmit(detail::Session& s, const detail::EncodedPtr& enc, const detail::SentSnapshot* base,
+                const Frame& frame, bool shared, detail::DatagramBatch& batch);
   // WebSocket: the parts as channel-2 messages; the bytes that cost the budget.
-  size_t transmit_ws(detail::Session& s, const protocol::EncodedSnapshot& enc,
+  size_t transmit_ws(detail::Session& s, const detail::EncodedPtr& enc,
                      const protocol::SnapshotPacketHeader& header);
   [[nodiscard]] bool sealed_for(const detail::Session& s) const {
     return config.encrypt && s.transport == detail::Transport::Udp;

@@ -258,7 +258,7 @@ bool Server::Impl::send_snapshot(detail::Session& s, const Frame& frame,
       return true;
     }
     if (d.kind == SharedDecision::Kind::Send) {
-      transmit(s, *d.enc, base, frame, true, batch);
+      transmit(s, d.enc, base, frame, true, batch);
       return true;
     }
   }
@@ -284,14 +284,15 @@ bool Server::Impl::send_snapshot(detail::Session& s, const Frame& frame,
     s.bits_per_fresh = ewma(s.bits_per_fresh, static_cast<double>(enc->payload_bits) /
                                                   static_cast<double>(built.fresh));
   }
-  transmit(s, *enc, base, frame, false, batch);
+  transmit(s, enc, base, frame, false, batch);
   own_views_ms += ms_since(t0);
   return true;
 }
 
-void Server::Impl::transmit(detail::Session& s, const protocol::EncodedSnapshot& enc,
+void Server::Impl::transmit(detail::Session& s, const detail::EncodedPtr& encoded,
                             const detail::SentSnapshot* base, const Frame& frame, bool shared,
                             detail::DatagramBatch& batch) {
+  const protocol::EncodedSnapshot& enc = *encoded;
   // 0xFFFF names no baseline (§4.6), so it is never a snapshot's seq: a snapshot coded
   // against one would read as full and be dropped (SPEC.md §6.1).
   const uint16_t seq = s.next_seq;
@@ -302,7 +303,7 @@ void Server::Impl::transmit(detail::Session& s, const protocol::EncodedSnapshot&
   first.seq = seq;
   first.baseline_seq = base ? base->seq : protocol::kNoBaselineSeq;
   first.ack_packet = s.replay.highest();
-  if (s.transport == detail::Transport::WebSocket) bytes = transmit_ws(s, enc, first);
+  if (s.transport == detail::Transport::WebSocket) bytes = transmit_ws(s, encoded, first);
   for (size_t i = 0; s.transport == detail::Transport::Udp && i < enc.parts.size(); ++i) {
     const auto& part = enc.parts[i];
     protocol::SnapshotPacketHeader h = first;
@@ -347,14 +348,15 @@ void Server::Impl::transmit(detail::Session& s, const protocol::EncodedSnapshot&
   while (s.ring.size() > window) s.ring.pop_front();
 }
 
-size_t Server::Impl::transmit_ws(detail::Session& s, const protocol::EncodedSnapshot& enc,
+size_t Server::Impl::transmit_ws(detail::Session& s, const detail::EncodedPtr& encoded,
                                  const protocol::SnapshotPacketHeader& first) {
   const auto ws = s.ws.lock();
   if (!ws) return 0;
+  const protocol::EncodedSnapshot& enc = *encoded;
   // A part too big for a datagram is dropped and counted as over UDP (the page refuses it
   // as the §4 reader does). Here the whole snapshot stays back: its other parts could not be
   // decoded without it, yet their being written would count it as acknowledged.
-  const size_t head_bytes = protocol::write_snapshot_header(first).size();
+  const size_t head_bytes = protocol::kSnapshotHeaderBytes;
   size_t oversized = 0;
   for (const auto& part : enc.parts) {
     if (head_bytes + part.size() > protocol::kMaxDatagramBytes) ++oversized;
@@ -368,14 +370,14 @@ size_t Server::Impl::transmit_ws(detail::Session& s, const protocol::EncodedSnap
     protocol::SnapshotPacketHeader h = first;
     h.packet = s.next_packet++;
     const auto head = protocol::write_snapshot_header(h);
-    const auto& part = enc.parts[i];
-    auto datagram = std::make_shared<std::vector<uint8_t>>(head.size() + part.size());
-    std::memcpy(datagram->data(), head.data(), head.size());
-    if (!part.empty()) std::memcpy(datagram->data() + head.size(), part.data(), part.size());
-    bytes += detail::ws_message_cost(datagram->size());
+    // This client's header, and the part's bytes shared with every client sent the same
+    // encoding (an aliasing pointer keeps the encoding alive until the write is done).
+    auto own = std::make_shared<const std::vector<uint8_t>>(head.begin(), head.end());
+    detail::FramePtr part(encoded, &enc.parts[i]);
+    bytes += detail::ws_message_cost(own->size() + part->size());
     const bool last = i + 1 == enc.parts.size();
     // A full queue ends the connection (after this frame): the rest would go nowhere.
-    if (!ws->send_datagram(std::move(datagram),
+    if (!ws->send_datagram(std::move(own), std::move(part),
                            last ? std::optional<uint16_t>(first.seq) : std::nullopt)) {
       break;
     }

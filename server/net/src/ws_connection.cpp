@@ -134,16 +134,17 @@ void WsConnection::bad_message() {
 }
 
 bool WsConnection::send_frame(FramePtr frame) {
-  return enqueue({kWsControlChannel, std::move(frame), std::nullopt});
+  return enqueue({kWsControlChannel, std::move(frame), nullptr, std::nullopt});
 }
 
-bool WsConnection::send_datagram(FramePtr datagram, std::optional<uint16_t> last_part_of) {
-  return enqueue({kWsSnapshotChannel, std::move(datagram), last_part_of});
+bool WsConnection::send_datagram(FramePtr head, FramePtr part,
+                                 std::optional<uint16_t> last_part_of) {
+  return enqueue({kWsSnapshotChannel, std::move(head), std::move(part), last_part_of});
 }
 
 bool WsConnection::enqueue(Out out) {
   if (!open_ || closing_ || failed_ || !out.bytes) return false;
-  const size_t size = ws_message_cost(out.bytes->size());
+  const size_t size = ws_message_cost(out.size());
   if (queued_bytes_ + size > queue_cap_) {
     // The peer is not reading. Closing now could pull the session out from under a caller
     // that is still using it (a snapshot tick), so the close runs next.
@@ -167,8 +168,10 @@ void WsConnection::write() {
   }
   writing_ = true;
   channel_ = queue_.front().channel;
-  const std::array<asio::const_buffer, 2> buffers{asio::buffer(&channel_, 1),
-                                                  asio::buffer(*queue_.front().bytes)};
+  const Out& out = queue_.front();
+  const std::array<asio::const_buffer, 3> buffers{
+      asio::buffer(&channel_, 1), asio::buffer(*out.bytes),
+      out.tail ? asio::buffer(*out.tail) : asio::const_buffer()};
   ws_.async_write(buffers, [self = std::static_pointer_cast<WsConnection>(shared_from_this())](
                                boost::system::error_code ec, size_t) {
     self->writing_ = false;
@@ -179,7 +182,7 @@ void WsConnection::write() {
     }
     const Out done = std::move(self->queue_.front());
     self->queue_.pop_front();
-    self->queued_bytes_ -= ws_message_cost(done.bytes->size());
+    self->queued_bytes_ -= ws_message_cost(done.size());
     if (done.seq) self->owner_.on_snapshot_written(self, *done.seq);
     if (self->open_) self->write();
   });

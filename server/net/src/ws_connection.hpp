@@ -62,15 +62,19 @@ public:
   void close() override;
   [[nodiscard]] bool websocket() const override { return true; }
 
-  // Queues one snapshot datagram (channel 2). `last_part_of`: the snapshot's seq when this is
-  // its last part, reported through on_snapshot_written once written. False as send().
-  bool send_datagram(FramePtr datagram, std::optional<uint16_t> last_part_of);
+  // Queues one snapshot datagram (channel 2): `head` (this client's packet header) then
+  // `part` (the encoded part, shared by every client sent it), as one message. `last_part_of`:
+  // the snapshot's seq when this is its last part, reported through on_snapshot_written once
+  // written. False as send().
+  bool send_datagram(FramePtr head, FramePtr part, std::optional<uint16_t> last_part_of);
 
 private:
   struct Out {
     uint8_t channel = kWsControlChannel;
     FramePtr bytes;
+    FramePtr tail;  // more of the same message (a snapshot part after its header), or null
     std::optional<uint16_t> seq;
+    [[nodiscard]] size_t size() const { return bytes->size() + (tail ? tail->size() : 0); }
   };
   bool send_frame(FramePtr frame) override;
   bool enqueue(Out out);
