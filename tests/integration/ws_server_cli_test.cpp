@@ -26,9 +26,7 @@ using throng::test::logged_port;
 
 // The value of a metric line "NAME VALUE" (NAME with its labels), or -1.
 double metric(const std::string& text, const std::string& name) {
-  const size_t at = text.find("\n" + name + " ");
-  if (at == std::string::npos) return -1;
-  return std::stod(text.substr(at + name.size() + 2));
+  return throng::test::metric_value(text, name).value_or(-1.0);
 }
 
 class WsServerCliTest : public ::testing::Test {
