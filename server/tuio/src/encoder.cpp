@@ -363,6 +363,20 @@ void Encoder::add_object_motion(Writer& w, const Values& v) {
   w.add_float(v.turn_accel);
 }
 
+void Encoder::add_bounds(Writer& w, const Values& v, float width, float height, float area) {
+  w.add_float(v.x);
+  w.add_float(v.y);
+  w.add_float(v.angle);
+  w.add_float(width);
+  w.add_float(height);
+  w.add_float(area);
+  w.add_float(v.vx);
+  w.add_float(v.vy);
+  w.add_float(v.turn_speed);
+  w.add_float(v.accel);
+  w.add_float(v.turn_accel);
+}
+
 void Encoder::write_bundle(const Source& s, std::vector<uint8_t>& out) {
   const std::string_view address = s.profile == Profile::Cursor   ? kCursorAddress
                                    : s.profile == Profile::Object ? kObjectAddress
@@ -393,18 +407,8 @@ void Encoder::write_bundle(const Source& s, std::vector<uint8_t>& out) {
       w.begin(address, kBlobSetTypes);
       w.add_string("set");
       w.add_int(p.id);
-      w.add_float(v.x);
-      w.add_float(v.y);
-      w.add_float(v.angle);
-      w.add_float(width);
-      w.add_float(height);
       // TUIO 1.1's f: the blob's area, in the same normalised units (an ellipse).
-      w.add_float(std::numbers::pi_v<float> / 4.0f * width * height);
-      w.add_float(v.vx);
-      w.add_float(v.vy);
-      w.add_float(v.turn_speed);
-      w.add_float(v.accel);
-      w.add_float(v.turn_accel);
+      add_bounds(w, v, width, height, std::numbers::pi_v<float> / 4.0f * width * height);
     } else {
       w.begin(address, kObjectSetTypes);
       w.add_string("set");
@@ -466,17 +470,7 @@ void Encoder::write_bundle_v2(const Source& s, double time_s, std::vector<uint8_
     }
     w.begin(kBoundsAddress, kBoundsTypes);
     w.add_int(p.id);
-    w.add_float(v.x);
-    w.add_float(v.y);
-    w.add_float(v.angle);
-    w.add_float(width);
-    w.add_float(height);
-    w.add_float(area);
-    w.add_float(v.vx);
-    w.add_float(v.vy);
-    w.add_float(v.turn_speed);
-    w.add_float(v.accel);
-    w.add_float(v.turn_accel);
+    add_bounds(w, v, width, height, area);
   }
   types_.assign(s.alive.size(), 'i');
   w.begin(kAliveAddress, types_);

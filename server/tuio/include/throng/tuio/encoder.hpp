@@ -164,6 +164,9 @@ private:
   // x y angle, velocity, rotation speed, acceleration, rotation acceleration: the arguments a
   // 1.1 2Dobj set and a 2.0 tok share after their ids.
   static void add_object_motion(Writer& w, const Values& v);
+  // x y angle, width height area, velocity, rotation speed, acceleration, rotation
+  // acceleration: what a 1.1 2Dblb set and a 2.0 bnd share after the id.
+  static void add_bounds(Writer& w, const Values& v, float width, float height, float area);
   struct Pending {  // a set message of this frame
     int32_t id = 0;
     int32_t class_id = 0;
