@@ -1,8 +1,9 @@
-# Lead's part: metrics and MOT files, the pipeline, its configuration and the runner thread,
-# and the evaluation tool.
+# Scoring: metrics, MOT files and hand-labelled head points; the pipeline, its configuration
+# and the runner thread; the evaluation tool.
 target_sources(throng_vision PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/../src/metrics.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/mot_io.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/../src/head_points.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/pipeline.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/vision_config.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/runner.cpp

@@ -3,7 +3,8 @@
 target_sources(throng_vision PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/../src/calibration.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/hungarian.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/../src/tracker.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/../src/tracker.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/../src/size_model.cpp)
 
 # throng-calibrate: camera files from point correspondences (typed or clicked).
 add_executable(throng-calibrate ${CMAKE_CURRENT_LIST_DIR}/../tools/calibrate_main.cpp)

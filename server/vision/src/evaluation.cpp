@@ -167,7 +167,8 @@ void drop_ignored(std::vector<EvalObject>& hyps, const std::vector<EvalObject>& 
   });
 }
 
-cv::Mat annotate(const Frame& frame, const Variant& v, const std::vector<EvalObject>& gt) {
+cv::Mat annotate(const Frame& frame, const Variant& v, const std::vector<EvalObject>& gt,
+                 const std::vector<HeadLabel>* labels) {
   cv::Mat out = frame.image.clone();
   if (!v.fg.empty()) {
     cv::Mat tint(out.size(), CV_8UC3, cv::Scalar(255, 0, 255));
@@ -178,6 +179,12 @@ cv::Mat annotate(const Frame& frame, const Variant& v, const std::vector<EvalObj
   for (const EvalObject& g : gt) cv::rectangle(out, cv::Rect(g.box), cv::Scalar(255, 160, 0), 1);
   for (const Detection& d : v.detections)
     cv::rectangle(out, cv::Rect(d.box), cv::Scalar(0, 220, 255), 1);
+  if (labels) {  // hand labels: cyan certain, yellow doubtful
+    for (const HeadLabel& l : *labels) {
+      const cv::Scalar colour = l.certain ? cv::Scalar(255, 255, 0) : cv::Scalar(0, 255, 255);
+      cv::drawMarker(out, l.point, colour, cv::MARKER_TILTED_CROSS, 9, 1, cv::LINE_AA);
+    }
+  }
   int confirmed_count = 0;
   if (v.tracks) {
     for (const Track& t : v.tracks->tracks) {
@@ -238,6 +245,26 @@ ForegroundScore finish_fg(const Variant& v, const std::vector<int64_t>& events,
   return s;
 }
 
+// Up to `count` frames of the source, skipping frames it could not deliver.
+Status read_frames(FrameSource& source, int64_t count, std::vector<Frame>& out) {
+  int consecutive_errors = 0;
+  while (static_cast<int64_t>(out.size()) < count) {
+    Result<Frame> frame = source.next();
+    if (!frame) {
+      if (frame.error().code == ErrorCode::EndOfStream) break;
+      if (++consecutive_errors > 50) {
+        return Error{frame.error().code,
+                     fmt::format("source keeps failing: {}", frame.error().message)};
+      }
+      continue;
+    }
+    consecutive_errors = 0;
+    frame->image = frame->image.clone();  // a source may reuse its buffer
+    out.push_back(std::move(*frame));
+  }
+  return Ok{};
+}
+
 }  // namespace
 
 Result<EvalReport> evaluate(const EvalOptions& options) {
@@ -292,12 +319,51 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
   const double fps = source->info().fps > 0 ? source->info().fps : 30.0;
 
   const cv::Size size(source->info().width, source->info().height);
+  HeadLabels labels;
+  if (options.gt_points) {
+    auto read = read_head_labels(*options.gt_points);
+    if (!read) return read.error();
+    labels = std::move(*read);
+    if (Status ok = check_head_labels(labels, *options.gt_points, INT64_MAX, size); !ok)
+      return ok.error();
+  }
+  PointAccumulator points(options.point_radius_fraction * size.width);
+
+  // Priming: the first frames, read once for the background model before the run.
+  std::vector<Frame> primer;
+  VisionConfig config = options.config;
+  if (options.prime > 0) {
+    auto again = open_source(options.source);
+    if (!again) return again.error();
+    if (Status ok = read_frames(**again, options.prime, primer); !ok) return ok.error();
+    if (primer.empty()) return Error{ErrorCode::BadInput, "--prime: the source gave no frame"};
+    config.codebook.training_frames = static_cast<int>(primer.size());
+    config.codebook.training_max_gap = 0;  // half the training, as for any length
+    report.primed_frames = static_cast<int64_t>(primer.size());
+    report.scored_from = options.score_from >= 0 ? options.score_from : 0;
+  }
+
   std::vector<Variant> variants;
   {
-    auto pipeline = Pipeline::create(calibration, options.config, size);
+    auto pipeline = Pipeline::create(calibration, config, size);
     if (!pipeline) return pipeline.error();
     variants.emplace_back("codebook", match);
     variants.back().pipeline.emplace(std::move(*pipeline));
+    Pipeline& pipeline_ref = *variants.back().pipeline;
+    const bool learn_size = !options.camera && !synthetic;
+    if (learn_size) pipeline_ref.learn_size_model(options.size_fit);
+    for (const Frame& f : primer) {
+      if (Status ok = pipeline_ref.learn_background(f); !ok) return ok.error();
+    }
+    // The camera ran before the clip: the primer once more through the whole stage (the size
+    // model learns its people), then the tracks are forgotten and the clip starts.
+    if (learn_size) {
+      for (const Frame& f : primer) {
+        if (auto ok = pipeline_ref.process(f); !ok) return ok.error();
+      }
+      pipeline_ref.reset_tracks();
+    }
+    primer.clear();
   }
   if (options.compare) {
     variants.emplace_back("mog2", match);
@@ -312,7 +378,13 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     }
   }
 
-  std::ofstream tracks_out, counts_out;
+  std::ofstream tracks_out, counts_out, points_out;
+  if (options.points_out) {
+    points_out.open(*options.points_out);
+    if (!points_out)
+      return Error{ErrorCode::Io, fmt::format("cannot write {}", options.points_out->string())};
+    points_out << "frame,id,x,y\n";
+  }
   if (options.tracks_out) {
     tracks_out.open(*options.tracks_out);
     if (!tracks_out)
@@ -336,11 +408,15 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
 
   std::vector<double> capture_ms;
   int consecutive_errors = 0;
+  bool whole_source = false;
   while (options.frames < 0 || report.frames < options.frames) {
     const Clock::time_point t0 = Clock::now();
     Result<Frame> frame = source->next();
     if (!frame) {
-      if (frame.error().code == ErrorCode::EndOfStream) break;
+      if (frame.error().code == ErrorCode::EndOfStream) {
+        whole_source = true;
+        break;
+      }
       if (++consecutive_errors > 50) {
         return Error{frame.error().code,
                      fmt::format("source keeps failing: {}", frame.error().message)};
@@ -389,13 +465,18 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     }
 
     Variant& main = variants.front();
+    const auto labelled = labels.find(frame->index);
+    const std::vector<HeadLabel>* frame_labels =
+        labelled != labels.end() ? &labelled->second : nullptr;
+    if (frame_labels) points.add_frame(*frame_labels, confirmed_head_points(*main.tracks));
+    if (points_out) write_head_points(points_out, *main.tracks);
     if (tracks_out) write_mot_tracks(tracks_out, *main.tracks);
     if (counts_out) {
       counts_out << fmt::format("{},{},{},{}\n", frame->index, main.detections.size(),
                                 confirmed(*main.tracks).size(), gt.size());
     }
     if (options.render_dir || options.video) {
-      const cv::Mat annotated = annotate(*frame, main, gt);
+      const cv::Mat annotated = annotate(*frame, main, gt, frame_labels);
       if (options.render_dir) {
         cv::imwrite((*options.render_dir / fmt::format("frame_{:06d}.png", frame->index)).string(),
                     annotated);
@@ -417,6 +498,14 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     }
   }
 
+  if (options.gt_points) {
+    if (whole_source) {
+      if (Status ok = check_head_labels(labels, *options.gt_points, report.frames, size); !ok)
+        return ok.error();
+    }
+    report.points = points.summary();
+  }
+  if (const auto& fit = variants.front().pipeline->size_fit()) report.size_fit = *fit;
   report.capture_ms_median = percentile(capture_ms, 0.5);
   for (size_t i = 0; i < variants.size(); ++i) {
     Variant& v = variants[i];
@@ -492,6 +581,27 @@ std::string report_json(const EvalReport& report, bool foreground) {
   j["idp"] = t.idp;
   j["idr"] = t.idr;
   j["illumination_events"] = report.illumination_events;
+  j["primed_frames"] = report.primed_frames;
+  if (report.size_fit) {
+    const SizeFit& f = *report.size_fit;
+    j["size_model"] = {{"camera_height_m", f.camera_height_m},
+                       {"tilt_deg", f.tilt_deg},
+                       {"focal_px", f.focal_px},
+                       {"nadir_px", {f.nadir_px.x, f.nadir_px.y}},
+                       {"observations", f.observations},
+                       {"inlier_share", f.inlier_share},
+                       {"median_error", f.median_error}};
+  }
+  if (report.points) {
+    const PointScore& p = *report.points;
+    j["point_precision"] = p.precision;
+    j["point_recall"] = p.recall;
+    j["point_f1"] = p.f1;
+    j["count_mae"] = p.count_mae;
+    j["labelled_frames"] = p.labelled_frames;
+    j["mean_certain_labels"] = p.mean_certain;
+    j["point_error_px"] = p.match_error_px;
+  }
   if (!report.comparison.empty()) {
     nlohmann::json all = nlohmann::json::array();
     all.push_back(variant_json(report.main, foreground));
@@ -526,6 +636,22 @@ std::string report_text(const EvalReport& report, bool foreground) {
   };
   row(report.main);
   for (const VariantResult& r : report.comparison) row(r);
+  if (report.size_fit) {
+    const SizeFit& f = *report.size_fit;
+    out += fmt::format(
+        "size model: camera {:.2f} m high, tilt {:.1f} deg, focal {:.0f} px, nadir ({:.0f}, "
+        "{:.0f}) px, from {} people ({:.0f} % agree)\n",
+        f.camera_height_m, f.tilt_deg, f.focal_px, f.nadir_px.x, f.nadir_px.y, f.observations,
+        100 * f.inlier_share);
+  }
+  if (report.points) {
+    const PointScore& p = *report.points;
+    out += fmt::format(
+        "head points: precision {:.3f} recall {:.3f} f1 {:.3f}, count MAE {:.2f} (mean {:.1f} "
+        "certain labels), {} labelled frames, {:.1f} px mean error\n",
+        p.precision, p.recall, p.f1, p.count_mae, p.mean_certain, p.labelled_frames,
+        p.match_error_px);
+  }
   out += "stages (median ms):";
   for (const auto& [name, ms] : report.main.stage_median_ms)
     out += fmt::format(" {} {:.2f}", name, ms);

@@ -1,6 +1,5 @@
 #include "throng/vision/mot_io.hpp"
 
-#include <charconv>
 #include <cmath>
 #include <fstream>
 #include <limits>
@@ -10,20 +9,9 @@
 
 #include <fmt/format.h>
 
+#include "csv_numbers.hpp"
+
 namespace throng::vision {
-
-namespace {
-
-bool parse_double(std::string_view text, double* out) {
-  while (!text.empty() && (text.front() == ' ' || text.front() == '\t')) text.remove_prefix(1);
-  while (!text.empty() && (text.back() == ' ' || text.back() == '\t' || text.back() == '\r'))
-    text.remove_suffix(1);
-  if (text.empty()) return false;
-  const auto [ptr, ec] = std::from_chars(text.data(), text.data() + text.size(), *out);
-  return ec == std::errc{} && ptr == text.data() + text.size() && std::isfinite(*out);
-}
-
-}  // namespace
 
 Result<MotFrames> read_mot_file(const std::filesystem::path& file, double world_to_metres) {
   std::ifstream in(file);
@@ -34,18 +22,11 @@ Result<MotFrames> read_mot_file(const std::filesystem::path& file, double world_
   while (std::getline(in, line)) {
     ++line_no;
     if (line.empty() || line == "\r" || line[0] == '#') continue;
-    std::vector<double> fields;
-    std::string_view rest(line);
-    while (true) {
-      const size_t comma = rest.find(',');
-      double v = 0;
-      if (!parse_double(rest.substr(0, comma), &v)) {
-        return Error{ErrorCode::BadInput, fmt::format("{}:{}: field {} is not a number",
-                                                      file.string(), line_no, fields.size() + 1)};
-      }
-      fields.push_back(v);
-      if (comma == std::string_view::npos) break;
-      rest.remove_prefix(comma + 1);
+    size_t bad_field = 0;
+    const std::vector<double> fields = detail::parse_number_fields(line, &bad_field);
+    if (bad_field != 0) {
+      return Error{ErrorCode::BadInput, fmt::format("{}:{}: field {} is not a number",
+                                                    file.string(), line_no, bad_field)};
     }
     if (fields.size() < 6) {
       return Error{ErrorCode::BadInput,

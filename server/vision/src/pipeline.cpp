@@ -4,6 +4,7 @@
 #include <cmath>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <opencv2/imgproc.hpp>
 
 namespace throng::vision {
@@ -141,13 +142,76 @@ void Pipeline::update_protect_mask() {
       protect_);
 }
 
-Result<const TrackSet*> Pipeline::process(const Frame& frame) {
+Status Pipeline::check_frame(const Frame& frame) const {
   if (frame.image.size() != size_ || frame.image.type() != CV_8UC3) {
     return Error{ErrorCode::BadFrame,
                  fmt::format("frame {} is {}x{} type {}, the pipeline takes {}x{} BGR", frame.index,
                              frame.image.cols, frame.image.rows, frame.image.type(), size_.width,
                              size_.height)};
   }
+  return Ok{};
+}
+
+Status Pipeline::learn_background(const Frame& frame) {
+  if (Status ok = check_frame(frame); !ok) return ok;
+  return background_.apply(frame.image, raw_foreground_);
+}
+
+void Pipeline::reset_tracks() {
+  tracker_ = Tracker(config_.tracker, calibration_, tracker_.next_id());
+  origins_.clear();
+  protect_.setTo(0);
+}
+
+void Pipeline::set_calibration(Calibration calibration) {
+  calibration_ = std::move(calibration);
+  reset_tracks();
+}
+
+void Pipeline::learn_size_model(SizeFitParams params) {
+  size_learning_.emplace();
+  size_learning_->params = params;
+}
+
+void Pipeline::update_size_model() {
+  constexpr size_t kMaxObservations = 4000;  // the newest; older halves are forgotten
+  constexpr int64_t kMaxInterval = 1600;
+  SizeLearning& l = *size_learning_;
+  if (background_.stats().training) return;
+  collect_person_observations(foreground_, l.observations);
+  if (l.observations.size() > kMaxObservations)
+    l.observations.erase(l.observations.begin(),
+                         l.observations.begin() + static_cast<ptrdiff_t>(kMaxObservations / 2));
+  if (--l.frames_until_fit > 0 ||
+      static_cast<int>(l.observations.size()) < l.params.min_observations) {
+    return;
+  }
+  l.frames_until_fit = l.interval;
+  l.interval = std::min(kMaxInterval, 2 * l.interval);
+  auto fit = fit_size_model(l.observations, size_, l.params);
+  if (!fit) {
+    if (l.last) spdlog::warn("vision: size model: {}", fit.error().message);
+    l.last = fit.error();
+    return;
+  }
+  l.last = Ok{};
+  const bool moved = !size_fit_ ||
+                     std::abs(fit->camera_height_m - size_fit_->camera_height_m) >
+                         0.05 * size_fit_->camera_height_m ||
+                     std::abs(fit->tilt_deg - size_fit_->tilt_deg) > 2.0 ||
+                     cv::norm(fit->nadir_px - size_fit_->nadir_px) > 0.02 * size_.width;
+  if (!moved) return;
+  spdlog::info(
+      "vision: size model from {} people: camera {:.2f} m high, tilt {:.1f} deg, focal {:.0f} "
+      "px, nadir ({:.0f}, {:.0f}) px, {:.0f} % agree",
+      fit->observations, fit->camera_height_m, fit->tilt_deg, fit->focal_px, fit->nadir_px.x,
+      fit->nadir_px.y, 100 * fit->inlier_share);
+  set_calibration(fit->calibration);
+  size_fit_ = std::move(*fit);
+}
+
+Result<const TrackSet*> Pipeline::process(const Frame& frame) {
+  if (Status ok = check_frame(frame); !ok) return ok.error();
   const Clock::time_point start = Clock::now();
   update_protect_mask();
   if (Status ok = background_.apply(frame.image, raw_foreground_,
@@ -157,6 +221,7 @@ Result<const TrackSet*> Pipeline::process(const Frame& frame) {
   }
   const Clock::time_point t_bg = Clock::now();
   clean_foreground(raw_foreground_, config_.blobs, foreground_);
+  if (size_learning_) update_size_model();
   const Clock::time_point t_clean = Clock::now();
   detections_ = find_people(frame.image, foreground_, calibration_, config_.blobs,
                             heads_ ? &*heads_ : nullptr, gray_);

@@ -101,8 +101,11 @@ cv::Point2f position(const cv::Vec4d& x) {
 
 }  // namespace
 
-Tracker::Tracker(TrackerParams params, Calibration calibration)
-    : params_(params), calib_(std::move(calibration)) {
+Tracker::Tracker(TrackerParams params, Calibration calibration, uint32_t first_id)
+    : params_(params),
+      calib_(std::move(calibration)),
+      first_id_(std::max<uint32_t>(1, first_id)),
+      next_id_(first_id_) {
   params_.lk_window_px = std::max(3, params_.lk_window_px | 1);
   params_.lk_pyramid_levels = std::max(0, params_.lk_pyramid_levels);
   params_.hits_to_confirm = std::max(1, params_.hits_to_confirm);
@@ -400,6 +403,9 @@ const TrackSet& Tracker::update(const Frame& frame, const std::vector<Detection>
     o.confidence = std::clamp(t.confidence, 0.0f, 1.0f);
     o.box = t.box;
     o.image_point = t.image_point;
+    o.head_point = calib_.geometry().height_m > params_.head_height_m
+                       ? calib_.floor_to_image(o.floor, static_cast<float>(params_.head_height_m))
+                       : t.image_point;
     o.frames_since_seen = t.misses;
     out_.tracks.push_back(o);
   }
@@ -448,6 +454,7 @@ Status Tracker::validate(const TrackerParams& p) {
   if (!in(p.coast_lk_decay, 0, 1)) return bad("coast_lk_decay must be in [0, 1]");
   if (!in(p.coast_decay, 0, 1)) return bad("coast_decay must be in [0, 1]");
   if (!in(p.point_height_m, 0, 3)) return bad("point_height_m must be in [0, 3]");
+  if (!in(p.head_height_m, 0.5, 2.5)) return bad("head_height_m must be in [0.5, 2.5]");
   if (!in(p.appearance_weight_m, 0, 10)) return bad("appearance_weight_m must be in [0, 10]");
   if (!in(p.appearance_rate, 0, 1)) return bad("appearance_rate must be in [0, 1]");
   return Ok{};

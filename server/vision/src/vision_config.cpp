@@ -79,6 +79,7 @@ void describe(TrackerParams& p, F&& f) {
   f("coast_lk_decay", p.coast_lk_decay);
   f("coast_decay", p.coast_decay);
   f("point_height_m", p.point_height_m);
+  f("head_height_m", p.head_height_m);
   f("appearance_weight_m", p.appearance_weight_m);
   f("appearance_rate", p.appearance_rate);
 }

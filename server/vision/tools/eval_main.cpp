@@ -16,7 +16,7 @@ int main(int argc, char** argv) {
   CLI::App app{"Throng vision evaluation: detection/tracking scores and timings"};
   tv::EvalOptions options;
   std::string gt, camera, config_file, detector, model, match = "auto";
-  std::string render_dir, video, tracks_out, counts_csv;
+  std::string render_dir, video, tracks_out, counts_csv, gt_points, points_out;
   bool json = false, print_config = false;
   int threads = 0;
   app.add_option("--source", options.source, "Source URI (synthetic:..., file:..., images:...)")
@@ -45,6 +45,17 @@ int main(int argc, char** argv) {
   app.add_option("--video", video, "Write an annotated video (.mp4 or .avi)");
   app.add_option("--tracks-out", tracks_out, "Write confirmed tracks (MOTChallenge lines)");
   app.add_option("--counts", counts_csv, "Write per-frame counts (CSV)");
+  app.add_option("--prime", options.prime,
+                 "Learn the background from the first N frames (all if shorter), then run and "
+                 "score from frame 0")
+      ->check(CLI::Range(int64_t{0}, int64_t{30000}));
+  app.add_option("--gt-points", gt_points,
+                 "Hand-labelled head points, CSV frame,x,y,certain (content/eval/)");
+  app.add_option("--point-radius", options.point_radius_fraction,
+                 "Head point match radius, fraction of the image width")
+      ->check(CLI::Range(0.001, 0.5));
+  app.add_option("--points-out", points_out,
+                 "Write each frame's confirmed head points, CSV frame,id,x,y");
   app.add_flag("--print-config", print_config, "Print the effective configuration and exit");
   app.add_flag("--json", json, "Print one JSON object");
   try {
@@ -84,6 +95,8 @@ int main(int argc, char** argv) {
   if (!video.empty()) options.video = video;
   if (!tracks_out.empty()) options.tracks_out = tracks_out;
   if (!counts_csv.empty()) options.counts_csv = counts_csv;
+  if (!gt_points.empty()) options.gt_points = gt_points;
+  if (!points_out.empty()) options.points_out = points_out;
 
   auto report = tv::evaluate(options);
   if (!report) {

@@ -12,6 +12,7 @@
 #include <vector>
 
 #include "throng/vision/error.hpp"
+#include "throng/vision/head_points.hpp"
 #include "throng/vision/metrics.hpp"
 #include "throng/vision/pipeline.hpp"
 
@@ -39,6 +40,13 @@ struct EvalOptions {
   std::optional<std::filesystem::path> video;       // annotated video
   std::optional<std::filesystem::path> tracks_out;  // confirmed tracks, MOTChallenge lines
   std::optional<std::filesystem::path> counts_csv;  // frame, detections, tracks, ground truth
+  // Learn the background from the first `prime` frames (all of the source if shorter), then
+  // start again at frame 0 and score every frame: a camera that ran before the clip began.
+  int64_t prime = 0;
+  std::optional<std::filesystem::path> gt_points;   // hand-labelled heads (head_points.hpp)
+  double point_radius_fraction = 0.03;              // match radius, fraction of image width
+  std::optional<std::filesystem::path> points_out;  // confirmed head points, frame,id,x,y
+  SizeFitParams size_fit;  // without a camera file (not synthetic): the size model's prior
 };
 
 struct ForegroundScore {
@@ -72,6 +80,9 @@ struct EvalReport {
   double capture_ms_median = 0;
   VariantResult main;
   std::vector<VariantResult> comparison;
+  int64_t primed_frames = 0;         // frames the background learnt before frame 0
+  std::optional<PointScore> points;  // with gt_points: the main variant's head points
+  std::optional<SizeFit> size_fit;   // the size model learnt from the footage, if any
 };
 
 Result<EvalReport> evaluate(const EvalOptions& options);

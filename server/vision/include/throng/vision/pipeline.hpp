@@ -18,6 +18,7 @@
 #include "throng/vision/error.hpp"
 #include "throng/vision/frame.hpp"
 #include "throng/vision/head_detector.hpp"
+#include "throng/vision/size_model.hpp"
 #include "throng/vision/tracker.hpp"
 #include "throng/vision/tracks.hpp"
 
@@ -79,6 +80,20 @@ public:
   // A frame of another size than the pipeline's is refused (BadFrame); the model is untouched.
   Result<const TrackSet*> process(const Frame& frame);
 
+  // A frame for the background model alone (no people found, nothing tracked): how a camera
+  // that ran before a clip starts learns its floor (throng-eval --prime).
+  Status learn_background(const Frame& frame);
+  // Forgets every track (ids start again); the background is kept.
+  void reset_tracks();
+  // Another image <-> floor mapping (a size model learnt from the footage); the tracks are
+  // reset, as their floor positions were in the old one.
+  void set_calibration(Calibration calibration);
+  // For a camera without a camera file: learn the person-size model from the foreground's
+  // isolated people (size_model.hpp), fitted once enough are seen and refitted at growing
+  // intervals; each fit that moves the camera noticeably replaces the calibration.
+  void learn_size_model(SizeFitParams params);
+  [[nodiscard]] const std::optional<SizeFit>& size_fit() const { return size_fit_; }
+
   // The last frame's foreground after morphological clean-up (0/255), and as the background
   // model gave it.
   [[nodiscard]] const cv::Mat& foreground() const { return foreground_; }
@@ -96,6 +111,7 @@ private:
   Pipeline(Calibration calibration, VisionConfig config, cv::Size size,
            std::optional<HeadDetector> heads);
   void update_protect_mask();
+  [[nodiscard]] Status check_frame(const Frame& frame) const;
 
   Calibration calibration_;
   VisionConfig config_;
@@ -115,6 +131,16 @@ private:
   std::unordered_map<uint32_t, TrackOrigin> origins_;  // by track id, live tracks only
   std::vector<Detection> detections_;
   StageTimes times_;
+  struct SizeLearning {
+    SizeFitParams params;
+    std::vector<PersonObservation> observations;
+    int64_t frames_until_fit = 0;
+    int64_t interval = 25;  // frames, doubling after each fit up to max_interval
+    Status last{Ok{}};
+  };
+  std::optional<SizeLearning> size_learning_;
+  std::optional<SizeFit> size_fit_;
+  void update_size_model();
 };
 
 }  // namespace throng::vision

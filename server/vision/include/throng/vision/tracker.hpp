@@ -91,11 +91,15 @@ struct TrackerParams {
   // (calibration without camera height). With a camera height, each track learns it from its
   // detections (the detection's floor is already height-corrected).
   double point_height_m = 0;
+  // Height of the centre of a person's head above the floor, metres (0.5, 2.5]: with a camera
+  // height, each track's head point is its floor position seen at this height.
+  double head_height_m = 1.6;
 };
 
 class Tracker {
 public:
-  Tracker(TrackerParams params, Calibration calibration);
+  // Ids start at first_id (a tracker that replaces another keeps the ids unique).
+  Tracker(TrackerParams params, Calibration calibration, uint32_t first_id = 1);
 
   // BadInput naming the first field out of its range (the constructor assumes valid params).
   [[nodiscard]] static Status validate(const TrackerParams& params);
@@ -107,7 +111,8 @@ public:
 
   [[nodiscard]] const TrackSet& tracks() const { return out_; }
   [[nodiscard]] const TrackerParams& params() const { return params_; }
-  [[nodiscard]] uint32_t tracks_started() const { return next_id_ - 1; }
+  [[nodiscard]] uint32_t tracks_started() const { return next_id_ - first_id_; }
+  [[nodiscard]] uint32_t next_id() const { return next_id_; }
 
 private:
   // One live track: Kalman state, the point Lucas-Kanade follows, counters.
@@ -147,6 +152,7 @@ private:
   TrackerParams params_;
   Calibration calib_;
   std::vector<Internal> live_;
+  uint32_t first_id_ = 1;
   uint32_t next_id_ = 1;
   bool have_time_ = false;
   double last_time_ = 0;

@@ -41,7 +41,10 @@ struct Track {
   cv::Point2f velocity;     // metres per second
   float confidence = 0;     // in [0, 1]: falls while the track coasts unmatched
   cv::Rect2f box;           // image pixels
-  cv::Point2f image_point;  // image pixels
+  cv::Point2f image_point;  // image pixels: the point the tracker follows
+  // Image pixels: where the person's head is seen (the floor position at head height; the
+  // followed point when the camera's height is unknown).
+  cv::Point2f head_point;
   int frames_since_seen = 0;
 };
 
