@@ -1,8 +1,9 @@
-# Lead's part of the vision tests: metrics, MOT files, configuration, runner, evaluation tool,
-# and the issue's accuracy targets on synthetic footage (scenario).
+# Scoring and the stage: metrics, MOT files, head points, configuration, runner, evaluation
+# tool, and the accuracy targets on synthetic footage (scenario).
 throng_test(throng_vision_lead_tests LABEL unit
   SOURCES unit/vision_lead_metrics_test.cpp unit/vision_lead_config_test.cpp
           unit/vision_lead_runner_test.cpp unit/vision_lead_appearance_test.cpp
+          unit/vision_points_test.cpp
   LIBS throng::vision)
 throng_test(throng_vision_scenario_tests LABEL scenario
   SOURCES scenario/vision_synthetic_test.cpp
