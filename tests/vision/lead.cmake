@@ -8,6 +8,10 @@ throng_test(throng_vision_lead_tests LABEL unit
 throng_test(throng_vision_scenario_tests LABEL scenario
   SOURCES scenario/vision_synthetic_test.cpp
   LIBS throng::vision)
+# Real clips of ../shared/data against content/eval's hand labels (skipped where absent).
+throng_test(throng_vision_real_footage_tests LABEL scenario
+  SOURCES scenario/vision_real_footage_test.cpp
+  LIBS throng::vision)
 
 if(THRONG_BUILD_BENCHMARKS)
   find_package(benchmark REQUIRED)

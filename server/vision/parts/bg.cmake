@@ -4,7 +4,8 @@
 target_sources(throng_vision PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/../src/codebook.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/codebook_gpu.cpp
-  ${CMAKE_CURRENT_LIST_DIR}/../src/blobs.cpp)
+  ${CMAKE_CURRENT_LIST_DIR}/../src/blobs.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/../src/shadows.cpp)
 # The codebook's "gpu" backend: OpenGL 4.3 compute shaders on server/gpu's headless context.
 target_link_libraries(throng_vision PRIVATE throng::gpu)
 set_source_files_properties(${CMAKE_CURRENT_LIST_DIR}/../src/codebook.cpp

@@ -77,6 +77,7 @@ Result<Pipeline> Pipeline::create(Calibration calibration, VisionConfig config, 
   }
   if (Status ok = CodebookModel::validate(config.codebook, size); !ok) return ok.error();
   if (Status ok = validate_blob_params(config.blobs); !ok) return ok.error();
+  if (Status ok = validate_shadow_params(config.shadows); !ok) return ok.error();
   if (Status ok = Tracker::validate(config.tracker); !ok) return ok.error();
   const double cam = calibration.geometry().height_m;
   if (cam > 0 && !(cam > config.blobs.body_height_m)) {
@@ -119,7 +120,8 @@ Pipeline::Pipeline(Calibration calibration, VisionConfig config, cv::Size size,
       heads_(std::move(heads)),
       raw_foreground_(size, CV_8UC1, cv::Scalar(0)),
       foreground_(size, CV_8UC1, cv::Scalar(0)),
-      protect_(size, CV_8UC1, cv::Scalar(0)) {}
+      protect_(size, CV_8UC1, cv::Scalar(0)),
+      shadows_(config_.shadows) {}
 
 void Pipeline::update_protect_mask() {
   if (!config_.protect_tracks) return;
@@ -218,6 +220,15 @@ Result<const TrackSet*> Pipeline::process(const Frame& frame) {
                                     config_.protect_tracks ? protect_ : cv::Mat());
       !ok) {
     return ok.error();
+  }
+  if (config_.shadows.enabled && !background_.stats().training) {
+    // The background changes slowly; its image is rebuilt every few frames, not every frame.
+    constexpr int64_t kBackgroundRefresh = 10;
+    if (++background_age_ >= kBackgroundRefresh) {
+      background_image_ = background_.background_image();
+      background_age_ = 0;
+    }
+    shadows_.apply(frame.image, background_image_, raw_foreground_, &shadow_mask_);
   }
   const Clock::time_point t_bg = Clock::now();
   clean_foreground(raw_foreground_, config_.blobs, foreground_);

@@ -46,6 +46,17 @@ void describe(CodebookParams& p, F&& f) {
 }
 
 template <class F>
+void describe(ShadowParams& p, F&& f) {
+  f("enabled", p.enabled);
+  f("min_ratio", p.min_ratio);
+  f("max_ratio", p.max_ratio);
+  f("max_chroma", p.max_chroma);
+  f("min_texture_corr", p.min_texture_corr);
+  f("flat_gradient", p.flat_gradient);
+  f("window_px", p.window_px);
+}
+
+template <class F>
 void describe(TrackerParams& p, F&& f) {
   f("lk_window_px", p.lk_window_px);
   f("lk_pyramid_levels", p.lk_pyramid_levels);
@@ -213,13 +224,17 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
     return Error{ErrorCode::BadInput, fmt::format("{}: not JSON: {}", origin, e.what())};
   }
   VisionConfig config;
-  const std::vector<std::string> sections{"codebook", "blobs", "tracker", "heads", "description"};
+  const std::vector<std::string> sections{"codebook", "shadows", "blobs",
+                                          "tracker",  "heads",   "description"};
   if (auto err = read_section(doc, config, "", origin, sections)) return *err;
   if (doc.contains("description") && !doc["description"].is_string()) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /description must be a string", origin)};
   }
   if (doc.contains("codebook")) {
     if (auto err = read_section(doc["codebook"], config.codebook, "/codebook", origin)) return *err;
+  }
+  if (doc.contains("shadows")) {
+    if (auto err = read_section(doc["shadows"], config.shadows, "/shadows", origin)) return *err;
   }
   if (doc.contains("blobs")) {
     if (auto err = read_section(doc["blobs"], config.blobs, "/blobs", origin)) return *err;
@@ -248,6 +263,9 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
   }
   if (Status ok = CodebookModel::validate(config.codebook, cv::Size(640, 480)); !ok) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /codebook: {}", origin, ok.error().message)};
+  }
+  if (Status ok = validate_shadow_params(config.shadows); !ok) {
+    return Error{ErrorCode::BadInput, fmt::format("{}: /shadows: {}", origin, ok.error().message)};
   }
   if (Status ok = validate_blob_params(config.blobs); !ok) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /blobs: {}", origin, ok.error().message)};
@@ -284,6 +302,7 @@ Result<VisionConfig> load_vision_config(const std::filesystem::path& file) {
 std::string vision_config_json(const VisionConfig& config) {
   json out = write_section(config);
   out["codebook"] = write_section(config.codebook);
+  out["shadows"] = write_section(config.shadows);
   out["blobs"] = write_section(config.blobs);
   out["tracker"] = write_section(config.tracker);
   out["heads"] = write_section(config.heads);

@@ -18,6 +18,7 @@
 #include "throng/vision/error.hpp"
 #include "throng/vision/frame.hpp"
 #include "throng/vision/head_detector.hpp"
+#include "throng/vision/shadows.hpp"
 #include "throng/vision/size_model.hpp"
 #include "throng/vision/tracker.hpp"
 #include "throng/vision/tracks.hpp"
@@ -28,6 +29,7 @@ namespace throng::vision {
 // in docs/vision.md); the defaults here are the published values the file starts from.
 struct VisionConfig {
   CodebookParams codebook;
+  ShadowParams shadows;
   BlobParams blobs;
   TrackerParams tracker;
   // "slbp": the head-and-shoulders detector finds people inside the foreground regions
@@ -98,6 +100,8 @@ public:
   // model gave it.
   [[nodiscard]] const cv::Mat& foreground() const { return foreground_; }
   [[nodiscard]] const cv::Mat& raw_foreground() const { return raw_foreground_; }
+  // The last frame's pixels taken for cast shadows (255) and cleared from the foreground.
+  [[nodiscard]] const cv::Mat& shadow_mask() const { return shadow_mask_; }
   [[nodiscard]] const std::vector<Detection>& detections() const { return detections_; }
   [[nodiscard]] const TrackSet& tracks() const { return tracker_.tracks(); }
   [[nodiscard]] const StageTimes& times() const { return times_; }
@@ -123,6 +127,10 @@ private:
   cv::Mat raw_foreground_;
   cv::Mat foreground_;
   cv::Mat protect_;
+  ShadowRemover shadows_;
+  cv::Mat shadow_mask_;
+  cv::Mat background_image_;  // the model's background, refreshed every few frames
+  int64_t background_age_ = 1 << 30;
   cv::Mat hsv_;  // scratch for the detections' colour histograms
   struct TrackOrigin {
     cv::Point2f first;

@@ -1,0 +1,86 @@
+// The vision stage on real footage, scored against the hand-labelled head points of
+// content/eval/ (throng-eval --prime 100 --gt-points, no camera file). Each clip asserts the
+// floor measured when these tests were written (docs/vision.md has the figures), so a change
+// that loses people on real video fails here. The clips live in ../shared/data beside the
+// checkout; where they are absent the tests skip.
+#include <cstdlib>
+#include <filesystem>
+#include <fstream>
+#include <string>
+
+#include <gtest/gtest.h>
+
+#include "throng/vision/evaluation.hpp"
+
+namespace tv = throng::vision;
+namespace fs = std::filesystem;
+
+namespace {
+
+fs::path data_dir() {
+  if (const char* env = std::getenv("THRONG_SHARED_DATA")) return env;
+  return fs::path(THRONG_SOURCE_DIR) / ".." / "shared" / "data";
+}
+
+struct Clip {
+  const char* name;
+  const char* video;   // under data_dir()
+  const char* labels;  // under content/eval
+  double min_f1;
+  double max_count_mae;
+};
+
+class RealFootage : public ::testing::TestWithParam<Clip> {};
+
+}  // namespace
+
+TEST_P(RealFootage, HeadPointsHoldTheirMeasuredFloor) {
+  const Clip clip = GetParam();
+  const fs::path video = data_dir() / clip.video;
+  if (!fs::exists(video)) GTEST_SKIP() << video << " is absent (../shared/data)";
+  tv::EvalOptions options;
+  options.source = "file:" + video.string();
+  options.prime = 100;
+  options.gt_points = fs::path(THRONG_SOURCE_DIR) / "content" / "eval" / clip.labels;
+  auto report = tv::evaluate(options);
+  ASSERT_TRUE(report) << report.error().message;
+  ASSERT_TRUE(report->points.has_value());
+  const tv::PointScore& p = *report->points;
+  EXPECT_EQ(p.labelled_frames, 15 + (std::string(clip.name) == "plaza" ? 8 : 0));
+  EXPECT_GE(p.f1, clip.min_f1) << clip.name << ": precision " << p.precision << " recall "
+                               << p.recall;
+  EXPECT_LE(p.count_mae, clip.max_count_mae) << clip.name;
+}
+
+// Floors a little under the figures measured (docs/vision.md): plaza 0.67 / 11.8, shopping
+// street 0.50 / 1.7, zebra crossing 0.30 / 75.
+INSTANTIATE_TEST_SUITE_P(Clips, RealFootage,
+                         ::testing::Values(Clip{"plaza", "plaza-overhead/plaza-first170.mp4",
+                                                "plaza-first170.csv", 0.62, 14},
+                                           Clip{"shopping", "street-overhead/shopping-street.mp4",
+                                                "shopping-street.csv", 0.45, 3},
+                                           Clip{"zebra", "street-overhead/zebra-crossing.mp4",
+                                                "zebra-crossing.csv", 0.25, 90}),
+                         [](const ::testing::TestParamInfo<Clip>& clip_info) {
+                           return std::string(clip_info.param.name);
+                         });
+
+TEST(RealFootage, LabelsBeyondTheClipAreRefused) {
+  const fs::path video = data_dir() / "street-overhead" / "shopping-street.mp4";
+  if (!fs::exists(video)) GTEST_SKIP() << video << " is absent (../shared/data)";
+  const fs::path labels = fs::temp_directory_path() / "throng_labels_beyond.csv";
+  {
+    std::ofstream out(labels);
+    out << "frame,x,y,certain\n3,10,10,1\n41,20,20,1\n";
+  }
+  tv::EvalOptions options;
+  options.source = "file:" + video.string();
+  options.config.detector = "blobs";
+  options.gt_points = labels;
+  auto report = tv::evaluate(options);
+  fs::remove(labels);
+  ASSERT_FALSE(report);
+  EXPECT_NE(report.error().message.find(":3: frame 41 is beyond the clip (41 frames)"),
+            std::string::npos)
+      << report.error().message;
+}
