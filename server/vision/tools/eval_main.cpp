@@ -4,6 +4,7 @@
 #include <cstdio>
 #include <iostream>
 
+#include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
 #include <opencv2/core/utility.hpp>
@@ -65,6 +66,8 @@ int main(int argc, char** argv) {
     return code == 0 ? 0 : 2;
   }
 
+  // Log lines (a size model that cannot be fitted, ...) go to stderr: stdout is the report.
+  spdlog::set_default_logger(spdlog::stderr_color_mt("throng-eval"));
   spdlog::set_level(spdlog::level::warn);
   if (!config_file.empty()) {
     auto config = tv::load_vision_config(config_file);
