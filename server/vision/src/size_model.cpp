@@ -133,6 +133,17 @@ Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, 
   const int tilt_steps = static_cast<int>(p.max_tilt_deg / 2.5) + 1;
   const int f_steps = fixed_f ? 1 : 28;
   const int h_steps = 30;
+  // Keeps the camera (tilt, log focal, log height) if it explains `obs` better; true if kept.
+  const auto try_camera = [&](double t, double lf, double lh,
+                              std::span<const PersonObservation> obs) {
+    const double l = loss(Camera(std::exp(lf), t, std::exp(lh), image), obs, p);
+    if (!(l < best)) return false;
+    best = l;
+    bt = t;
+    blf = lf;
+    blh = lh;
+    return true;
+  };
   for (int it = 0; it < tilt_steps; ++it) {
     const double t = 2.5 * it;
     for (int jf = 0; jf < f_steps; ++jf) {
@@ -140,13 +151,7 @@ Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, 
                                 : log_f_lo + (log_f_hi - log_f_lo) * jf / (f_steps - 1);
       for (int jh = 0; jh < h_steps; ++jh) {
         const double lh = log_h_lo + (log_h_hi - log_h_lo) * jh / (h_steps - 1);
-        const double l = loss(Camera(std::exp(lf), t, std::exp(lh), image), sample, p);
-        if (l < best) {
-          best = l;
-          bt = t;
-          blf = lf;
-          blh = lh;
-        }
+        try_camera(t, lf, lh, sample);
       }
     }
   }
@@ -165,14 +170,7 @@ Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, 
           if (axis == 1) lf = blf + sign * dlf;
           if (axis == 2) lh = std::max(log_h_lo, blh + sign * dlh);
           if (t == bt && lf == blf && lh == blh) continue;
-          const double l = loss(Camera(std::exp(lf), t, std::exp(lh), image), observations, p);
-          if (l < best) {
-            best = l;
-            bt = t;
-            blf = lf;
-            blh = lh;
-            moved = true;
-          }
+          moved |= try_camera(t, lf, lh, observations);
         }
       }
     }
