@@ -1,5 +1,7 @@
 // The vision thread: publishes track sets without blocking the reader, keeps retrying a
-// missing camera without failing, refuses sources that can never work, stops promptly.
+// missing camera without failing, refuses sources that can never work, stops promptly;
+// relearning the background.
+#include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <fstream>
@@ -8,6 +10,7 @@
 #include <gtest/gtest.h>
 
 #include "throng/vision/runner.hpp"
+#include "throng/vision/synthetic.hpp"
 
 namespace tv = throng::vision;
 using namespace std::chrono_literals;
@@ -68,11 +71,80 @@ TEST(VisionRunner, SourcesThatCanNeverWorkAreErrors) {
   tv::RunnerOptions bad;
   bad.source = "nosuchscheme:foo";
   EXPECT_FALSE(tv::VisionRunner::start(bad));
-  bad.source = "file:/nonexistent.mp4";  // no camera file: could never be calibrated
-  EXPECT_FALSE(tv::VisionRunner::start(bad));
+  bad.source = "file:/nonexistent.mp4";
+  bad.config.size_model.default_tilt_deg = 95;  // the default camera could never be made
+  auto tilt = tv::VisionRunner::start(bad);
+  ASSERT_FALSE(tilt);
+  EXPECT_NE(tilt.error().message.find("default_tilt_deg"), std::string::npos)
+      << tilt.error().message;
+  bad.config = {};
   bad.source = "synthetic:people=2";
   bad.camera_file = "/nonexistent/camera.json";
   auto r = tv::VisionRunner::start(bad);
   ASSERT_FALSE(r);
   EXPECT_NE(r.error().message.find("camera.json"), std::string::npos) << r.error().message;
+}
+
+// A camera without a camera file is no longer refused: it starts from the configured default
+// camera and learns its size from the footage; a missing one is retried meanwhile.
+TEST(VisionRunner, CameraWithoutCameraFileStartsFromTheDefaultCamera) {
+  tv::RunnerOptions options;
+  options.source = "file:/nonexistent/throng-runner-no-camera-file.mp4";
+  options.retry_min_s = 0.02;
+  options.retry_max_s = 0.05;
+  auto runner = tv::VisionRunner::start(options);
+  ASSERT_TRUE(runner) << runner.error().message;
+  EXPECT_EQ((*runner)->stats().calibration_source, "default camera");
+  ASSERT_TRUE(wait_until([&] { return (*runner)->stats().source_errors >= 1; }, 20s));
+  (*runner)->stop();
+}
+
+// relearn_background() restarts the model's training at the next frame: the stage reports no
+// one again until it has trained, and the runner counts it.
+TEST(VisionRunner, RelearnBackgroundRestartsTraining) {
+  tv::RunnerOptions options;
+  options.source = "synthetic:people=4,seed=3,width=160,height=120,fps=30";
+  options.config.detector = "blobs";
+  options.config.codebook.training_frames = 10;
+  auto runner = tv::VisionRunner::start(options);
+  ASSERT_TRUE(runner) << runner.error().message;
+  ASSERT_TRUE(wait_until([&] { return (*runner)->stats().frames >= 20; }, 30s));
+  EXPECT_EQ((*runner)->stats().relearns, 0u);
+  (*runner)->relearn_background();
+  (*runner)->relearn_background();  // before the next frame: one restart
+  ASSERT_TRUE(wait_until([&] { return (*runner)->stats().relearns >= 1; }, 30s));
+  const uint64_t at = (*runner)->stats().frames;
+  ASSERT_TRUE(wait_until([&] { return (*runner)->stats().frames >= at + 5; }, 30s));
+  EXPECT_EQ((*runner)->stats().relearns, 1u);
+  (*runner)->stop();
+}
+
+TEST(VisionPipeline, RelearnBackgroundForgetsTheModelAndTheTracks) {
+  tv::SyntheticSource source(*tv::parse_synthetic_options("people=6,seed=3,width=200,height=150"));
+  tv::VisionConfig config;
+  config.detector = "blobs";
+  config.codebook.training_frames = 10;
+  auto pipeline = tv::Pipeline::create(source.calibration(), config, {200, 150});
+  ASSERT_TRUE(pipeline) << pipeline.error().message;
+  size_t tracks = 0;
+  for (int i = 0; i < 40; ++i) {
+    auto f = source.next();
+    ASSERT_TRUE(f);
+    auto set = pipeline->process(*f);
+    ASSERT_TRUE(set);
+    tracks = std::max(tracks, (*set)->tracks.size());
+  }
+  EXPECT_FALSE(pipeline->background().stats().training);
+  EXPECT_GT(tracks, 0u);
+  pipeline->relearn_background();
+  EXPECT_TRUE(pipeline->background().stats().training);
+  EXPECT_EQ(pipeline->background().stats().frames, 0);
+  EXPECT_TRUE(pipeline->tracks().tracks.empty());
+  for (int i = 0; i < 5; ++i) {
+    auto f = source.next();
+    ASSERT_TRUE(f);
+    auto set = pipeline->process(*f);
+    ASSERT_TRUE(set);
+    EXPECT_TRUE((*set)->tracks.empty()) << "nothing is found while the model trains again";
+  }
 }

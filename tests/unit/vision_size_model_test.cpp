@@ -28,9 +28,15 @@ std::vector<tv::PersonObservation> people_seen(const tv::Calibration& camera, cv
       out.push_back({pixel, other, 10 + 30 * u(rng)});
       continue;
     }
-    const cv::Point2f floor = camera.image_to_floor(pixel);
+    // A region's near end is the near side of the feet, its far end the far side of the head
+    // (SizeFitParams' offsets along the line from the nadir).
+    const tv::SizeFitParams ends;
+    const cv::Point2f feet = camera.image_to_floor(pixel);
+    const cv::Point2f out_dir = feet * (1.f / std::max(1e-3f, static_cast<float>(cv::norm(feet))));
+    const cv::Point2f floor = feet + out_dir * static_cast<float>(ends.feet_offset_m);
     const float height = 1.6f + 0.2f * u(rng);
-    const cv::Point2f head = camera.floor_to_image(floor, height);
+    const cv::Point2f head =
+        camera.floor_to_image(floor + out_dir * static_cast<float>(ends.head_radius_m), height);
     if (head.x < 0 || head.y < 0 || head.x >= w || head.y >= h) continue;
     const double ppm = camera.pixels_per_metre(floor, 1.45f);
     tv::PersonObservation o;
@@ -101,9 +107,8 @@ TEST(VisionSizeModel, StreaksNoUprightCameraExplainsAreRefused) {
     }
   }
   auto fit = tv::fit_size_model(seen, cv::Size(640, 480));
-  ASSERT_FALSE(fit);
-  EXPECT_NE(fit.error().message.find("agree with an upright camera"), std::string::npos)
-      << fit.error().message;
+  ASSERT_FALSE(fit) << "tilt " << fit->tilt_deg << " agree " << fit->inlier_share;
+  EXPECT_NE(fit.error().message.find("looks rolled"), std::string::npos) << fit.error().message;
 }
 
 TEST(VisionSizeModel, ElongatedRegionsBecomeObservations) {

@@ -114,9 +114,27 @@ TEST(SynthOptions, NegativePeopleIsAnError) {
   EXPECT_NE(m.find("[0, 500]"), std::string::npos) << m;
 }
 
+TEST(SynthOptions, TiltSoftnessAndFloor) {
+  auto r = tv::parse_synthetic_options("tilt=30,shadow_softness=0,light_elevation=10,floor=zebra");
+  ASSERT_TRUE(r) << r.error().message;
+  EXPECT_DOUBLE_EQ(r->tilt_deg, 30);
+  EXPECT_DOUBLE_EQ(r->shadow_softness, 0);
+  EXPECT_DOUBLE_EQ(r->light_elevation_deg, 10);
+  EXPECT_EQ(r->floor, tv::SyntheticFloor::Zebra);
+  auto back = tv::parse_synthetic_options(tv::format_synthetic_options(*r));
+  ASSERT_TRUE(back) << back.error().message;
+  EXPECT_DOUBLE_EQ(back->tilt_deg, 30);
+  EXPECT_EQ(back->floor, tv::SyntheticFloor::Zebra);
+  auto plain = tv::parse_synthetic_options("");
+  ASSERT_TRUE(plain);
+  EXPECT_EQ(plain->floor, tv::SyntheticFloor::Random);
+  EXPECT_DOUBLE_EQ(plain->tilt_deg, 0);
+}
+
 TEST(SynthOptions, OutOfRangeValues) {
-  for (const char* opts : {"width=8", "height=100000", "camera_height=1.8", "off_gain=0",
-                           "groups=1.5", "realtime=yes", "shadow=-0.1", "light_elevation=5"}) {
+  for (const char* opts :
+       {"width=8", "height=100000", "camera_height=1.8", "off_gain=0", "groups=1.5", "realtime=yes",
+        "shadow=-0.1", "light_elevation=5", "tilt=61", "shadow_softness=3", "floor=grass"}) {
     const std::string m = error_of(opts);
     const std::string key = std::string(opts).substr(0, std::string(opts).find('='));
     EXPECT_NE(m.find("'" + key + "'"), std::string::npos) << opts << ": " << m;

@@ -178,6 +178,84 @@ TEST(SynthSource, MaskBoxesAndCameraAgree) {
   EXPECT_GT(visible_total, 400);
 }
 
+// A tilted camera (a mast looking obliquely at the floor): its calibration images the feet and
+// the head where the renderer put them, people nearer the camera are larger, and its people
+// stand upright in the image (the head above the feet).
+TEST(SynthSource, TiltedCameraAgreesWithItsCalibration) {
+  tv::SyntheticSource src(config("people=15,seed=3,frames=90,tilt=45,camera_height=6,fov=70"));
+  const tv::Calibration& cal = src.calibration();
+  EXPECT_DOUBLE_EQ(cal.geometry().height_m, 6);
+  const cv::Point2f nadir = cal.floor_to_image(cal.geometry().nadir);
+  // Below the image: 240 + f tan(45 deg) with f = 320 / tan(35 deg).
+  EXPECT_NEAR(nadir.y, 239.5 + 320 / std::tan(35 * M_PI / 180), 1.0);
+  int checked = 0, upright = 0;
+  double near_h = 0, far_h = 0;
+  int near_n = 0, far_n = 0;
+  for (int i = 0; i < 90; ++i) {
+    ASSERT_TRUE(src.next().has_value());
+    for (const auto& g : src.ground_truth()) {
+      if (!g.visible || g.visibility < 1) continue;
+      ++checked;
+      const cv::Point2f feet = cal.floor_to_image(g.floor);
+      const cv::Point2f head = cal.floor_to_image(g.floor, g.height_m);
+      EXPECT_NEAR(head.x, g.head_image.x, 0.05) << g.id;
+      EXPECT_NEAR(head.y, g.head_image.y, 0.05) << g.id;
+      EXPECT_TRUE(contains(g.box, feet.x, feet.y, 2)) << "frame " << i << " id " << g.id;
+      upright += g.head_image.y < feet.y - 5;
+      if (feet.y > 300) near_h += g.box.width, ++near_n;
+      if (feet.y < 180) far_h += g.box.width, ++far_n;
+    }
+  }
+  EXPECT_GT(checked, 100);
+  EXPECT_GT(upright, checked * 9 / 10);
+  ASSERT_GT(near_n, 5);
+  ASSERT_GT(far_n, 5);
+  EXPECT_GT(near_h / near_n, 1.3 * far_h / far_n) << "nearer people look wider";
+}
+
+// A zebra floor is black and white bands; hard shadows (shadow_softness=0) have edges about a
+// pixel wide where soft ones blur over several.
+TEST(SynthSource, ZebraFloorAndHardShadows) {
+  tv::SyntheticSource zebra(config("people=0,seed=4,noise=0,frames=1,floor=zebra"));
+  auto z = zebra.next();
+  ASSERT_TRUE(z);
+  cv::Mat grey;
+  cv::cvtColor(z->image, grey, cv::COLOR_BGR2GRAY);
+  const double dark = cv::countNonZero(grey < 90) / static_cast<double>(grey.total());
+  const double light = cv::countNonZero(grey > 170) / static_cast<double>(grey.total());
+  EXPECT_GT(dark, 0.3);
+  EXPECT_GT(light, 0.3);
+
+  // Partially shadowed pixels (the penumbra) against fully shadowed ones.
+  const auto penumbra_share = [](const std::string& softness) {
+    const std::string base =
+        "seed=9,noise=0,frames=1,shadow=0.5,light_elevation=20,"
+        "shadow_softness=" +
+        softness;
+    tv::SyntheticSource empty(config("people=0," + base)), full(config("people=8," + base));
+    auto fe = empty.next(), ff = full.next();
+    if (!fe || !ff) return -1.0;
+    const cv::Mat& mask = full.true_mask();
+    int partial = 0, umbra = 0;
+    for (int v = 0; v < mask.rows; ++v) {
+      for (int u = 0; u < mask.cols; ++u) {
+        if (mask.at<uint8_t>(v, u)) continue;
+        const cv::Vec3b a = fe->image.at<cv::Vec3b>(v, u), b = ff->image.at<cv::Vec3b>(v, u);
+        const double r = (b[0] + b[1] + b[2] + 1.0) / (a[0] + a[1] + a[2] + 1.0);
+        if (r < 0.55)
+          ++umbra;
+        else if (r < 0.95)
+          ++partial;
+      }
+    }
+    return umbra > 0 ? static_cast<double>(partial) / umbra : -1.0;
+  };
+  const double hard = penumbra_share("0"), soft = penumbra_share("1");
+  ASSERT_GT(hard, 0);
+  ASSERT_GT(soft, 0);
+  EXPECT_LT(hard, 0.5 * soft) << "hard " << hard << " soft " << soft;
+}
+
 // Shadows darken the floor but are not people.
 TEST(SynthSource, ShadowsAreDarkerFloorNotMask) {
   const std::string base = "seed=9,noise=0,frames=2,shadow=0.35,light_elevation=45";

@@ -149,3 +149,37 @@ TEST_F(VisionCalibrateCli, DegeneratePointsExitThree) {
           "\"0,0;1,0;2,0;0.5,3\"");
   EXPECT_EQ(r.code, 3) << r.output;
 }
+
+// From footage alone: a tilted synthetic camera is recovered from its walkers (the full figures
+// at tilts 0, 30 and 50 are in docs/vision.md; this holds a looser floor on a shorter clip).
+TEST_F(VisionCalibrateCli, FromVideoRecoversTheCamera) {
+  const auto out = dir_ / "from_video.json";
+  const ToolRun r =
+      run("--from-video 'synthetic:people=15,seed=11,frames=300,tilt=30,camera_height=6,fov=70' "
+          "--person-height 1.72 --json --out '" +
+          out.string() + "'");
+  ASSERT_EQ(r.code, 0) << r.output;
+  const auto j = nlohmann::json::parse(r.output.substr(r.output.find('{')));
+  EXPECT_NEAR(j["tilt_deg"].get<double>(), 30, 4) << r.output;
+  EXPECT_NEAR(j["truth"]["height_ratio"].get<double>(), 1, 0.15) << r.output;
+  EXPECT_LT(j["truth"]["nadir_error_fraction"].get<double>(), 0.03) << r.output;
+  EXPECT_GT(j["observations"].get<int>(), 100);
+  auto calib = throng::vision::Calibration::load(out);
+  ASSERT_TRUE(calib) << calib.error().message;
+  EXPECT_NEAR(calib->geometry().height_m, j["camera_height_m"].get<double>(), 1e-6);
+  EXPECT_EQ(calib->image_size(), cv::Size(640, 480));
+}
+
+TEST_F(VisionCalibrateCli, FromVideoRefusesFootageWithoutWalkers) {
+  const ToolRun r = run("--from-video 'synthetic:people=0,frames=40' --out '" +
+                        (dir_ / "none.json").string() + "'");
+  EXPECT_EQ(r.code, 4) << r.output;
+  EXPECT_NE(r.output.find("cannot calibrate"), std::string::npos) << r.output;
+  EXPECT_NE(r.output.find("isolated people"), std::string::npos) << r.output;
+  EXPECT_FALSE(std::filesystem::exists(dir_ / "none.json"));
+  const ToolRun mixed = run("--from-video 'synthetic:people=2' --image-points \"1,2\"");
+  EXPECT_EQ(mixed.code, 2) << mixed.output;
+  const ToolRun height = run("--from-video 'synthetic:people=2' --person-height 3");
+  EXPECT_EQ(height.code, 2) << height.output;
+  EXPECT_NE(height.output.find("person_height_m"), std::string::npos) << height.output;
+}

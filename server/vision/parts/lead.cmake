@@ -8,6 +8,7 @@ target_sources(throng_vision PRIVATE
   ${CMAKE_CURRENT_LIST_DIR}/../src/vision_config.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/runner.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/evaluation.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/../src/size_from_video.cpp
 )
 target_link_libraries(throng_vision PRIVATE fmt::fmt)
 

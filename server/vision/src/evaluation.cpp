@@ -5,6 +5,7 @@
 #include <fstream>
 
 #include <fmt/format.h>
+#include <spdlog/spdlog.h>
 #include <nlohmann/json.hpp>
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
@@ -279,11 +280,10 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     if (!calib) return calib.error();
     calibration = std::move(*calib);
   } else {
-    // No camera file: pixels as centimetres, so that floor gates and areas stay meaningful-ish;
-    // only image (IoU) matching makes sense then.
-    auto calib =
-        Calibration::from_homography(cv::Matx33d(0.01, 0, 0, 0, 0.01, 0, 0, 0, 1),
-                                     cv::Size(source->info().width, source->info().height));
+    // No camera file: the configured default camera until the size model is learnt; only
+    // image (IoU) matching makes sense then.
+    auto calib = default_camera(options.config.size_model,
+                                cv::Size(source->info().width, source->info().height));
     if (!calib) return calib.error();
     calibration = std::move(*calib);
   }
@@ -351,7 +351,7 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     variants.back().pipeline.emplace(std::move(*pipeline));
     Pipeline& pipeline_ref = *variants.back().pipeline;
     const bool learn_size = !options.camera && !synthetic;
-    if (learn_size) pipeline_ref.learn_size_model(options.size_fit);
+    if (learn_size) pipeline_ref.learn_size_model(size_fit_params(config.size_model));
     for (const Frame& f : primer) {
       if (Status ok = pipeline_ref.learn_background(f); !ok) return ok.error();
     }
@@ -506,6 +506,10 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     report.points = points.summary();
   }
   if (const auto& fit = variants.front().pipeline->size_fit()) report.size_fit = *fit;
+  if (Status why = variants.front().pipeline->size_model_status(); !why) {
+    spdlog::warn("vision: no size model from {}: {}; the configured default camera was used",
+                 report.source, why.error().message);
+  }
   report.capture_ms_median = percentile(capture_ms, 0.5);
   for (size_t i = 0; i < variants.size(); ++i) {
     Variant& v = variants[i];

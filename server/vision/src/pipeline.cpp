@@ -165,6 +165,15 @@ void Pipeline::reset_tracks() {
   protect_.setTo(0);
 }
 
+void Pipeline::relearn_background() {
+  background_ = CodebookModel(size_, config_.codebook, config_.threads);
+  background_age_ = 1 << 30;
+  raw_foreground_.setTo(0);
+  foreground_.setTo(0);
+  detections_.clear();
+  reset_tracks();
+}
+
 void Pipeline::set_calibration(Calibration calibration) {
   calibration_ = std::move(calibration);
   reset_tracks();
@@ -173,6 +182,15 @@ void Pipeline::set_calibration(Calibration calibration) {
 void Pipeline::learn_size_model(SizeFitParams params) {
   size_learning_.emplace();
   size_learning_->params = params;
+}
+
+Status Pipeline::size_model_status() const {
+  if (!size_learning_ || size_fit_) return Ok{};
+  if (!size_learning_->last) return size_learning_->last;
+  return Error{
+      ErrorCode::BadInput,
+      fmt::format("{} isolated people seen, the size model needs at least {}",
+                  size_learning_->observations.size(), size_learning_->params.min_observations)};
 }
 
 void Pipeline::update_size_model() {

@@ -34,29 +34,42 @@ Result<Calibration> calibration_for(FrameSource& source,
                            source.info().uri)};
 }
 
+bool needs_size_model(FrameSource& source,
+                      const std::optional<std::filesystem::path>& camera_file) {
+  return !camera_file && dynamic_cast<SyntheticSource*>(unwrap_source(source)) == nullptr;
+}
+
 Result<std::unique_ptr<VisionRunner>> VisionRunner::start(RunnerOptions options) {
   auto opened = open_source(options.source);
   std::unique_ptr<FrameSource> source;
   if (opened) {
     source = std::move(*opened);
-  } else if (!retryable(opened.error().code) || !options.camera_file) {
-    // A malformed URI or unsupported format never works; a missing file or camera without a
-    // camera file could not be calibrated either.
-    return opened.error();
+  } else if (!retryable(opened.error().code)) {
+    return opened.error();  // a malformed URI or unsupported format never works
   } else {
     spdlog::warn("vision: {} ({}); retrying in the background", opened.error().message,
                  error_code_name(opened.error().code));
   }
+  if (Status ok = validate_size_model_params(options.config.size_model); !ok) {
+    return ok.error();
+  }
 
+  // Without a camera file (and not synthetic) the size is learnt from the footage; until then
+  // the configured default camera, made for the frame size once the first frame gives it.
   Calibration calibration;
-  if (source) {
+  bool learn_size = false;
+  if (options.camera_file) {
+    auto calib = Calibration::load(*options.camera_file);
+    if (!calib) return calib.error();
+    calibration = std::move(*calib);
+  } else if (source && !needs_size_model(*source, options.camera_file)) {
     auto calib = calibration_for(*source, options.camera_file);
     if (!calib) return calib.error();
     calibration = std::move(*calib);
   } else {
-    auto calib = Calibration::load(*options.camera_file);
-    if (!calib) return calib.error();
-    calibration = std::move(*calib);
+    learn_size = true;
+    spdlog::info("vision: {} has no camera file: its person size is learnt from the footage",
+                 options.source);
   }
   if (Status ok = CodebookModel::validate(options.config.codebook, cv::Size(64, 64)); !ok) {
     return ok.error();
@@ -72,6 +85,10 @@ Result<std::unique_ptr<VisionRunner>> VisionRunner::start(RunnerOptions options)
   }
   std::unique_ptr<VisionRunner> runner(
       new VisionRunner(std::move(options), std::move(calibration), std::move(source)));
+  runner->learn_size_ = learn_size;
+  runner->stats_.calibration_source = learn_size                     ? "default camera"
+                                      : runner->options_.camera_file ? "camera file"
+                                                                     : "synthetic";
   runner->thread_ = std::thread([r = runner.get()] { r->run(); });
   return runner;
 }
@@ -84,6 +101,10 @@ VisionRunner::VisionRunner(RunnerOptions options, Calibration calibration,
 
 VisionRunner::~VisionRunner() {
   stop();
+}
+
+void VisionRunner::relearn_background() {
+  relearn_.store(true);
 }
 
 void VisionRunner::stop() {
@@ -183,6 +204,17 @@ void VisionRunner::run_loop() {
       continue;
     }
     if (!pipeline_) {
+      if (learn_size_) {
+        auto calib = default_camera(options_.config.size_model, frame->image.size());
+        if (!calib) {
+          spdlog::error("vision: {}; vision stops, the simulation goes on", calib.error().message);
+          std::lock_guard lock(mutex_);
+          stats_.last_error = calib.error().message;
+          stats_.finished = true;
+          break;
+        }
+        calibration_ = std::move(*calib);
+      }
       auto created = Pipeline::create(calibration_, options_.config, frame->image.size());
       if (!created) {
         spdlog::error("vision: {}; vision stops, the simulation goes on", created.error().message);
@@ -192,12 +224,20 @@ void VisionRunner::run_loop() {
         break;
       }
       pipeline_.emplace(std::move(*created));
+      if (learn_size_) pipeline_->learn_size_model(size_fit_params(options_.config.size_model));
       std::lock_guard lock(mutex_);
       stats_.codebook_backend = pipeline_->background().backend_info();
+    }
+    const bool relearn = relearn_.exchange(false);
+    if (relearn) {
+      pipeline_->relearn_background();
+      spdlog::info("vision: {}: background training restarted", options_.source);
     }
     auto processed = pipeline_->process(*frame);
     std::lock_guard lock(mutex_);
     stats_.connected = true;
+    stats_.relearns += relearn ? 1 : 0;
+    if (learn_size_ && pipeline_->size_fit()) stats_.calibration_source = "size model";
     if (!processed) {
       stats_.bad_frames += 1;
       stats_.last_error = processed.error().message;

@@ -56,8 +56,9 @@ struct Camera {
 };
 
 struct Residual {
-  double head = 1e9;   // |predicted - observed head| / body length, best orientation
-  double width = 1e9;  // |observed - predicted width| / predicted width
+  double head = 1e9;      // |predicted - observed head| / body length, best orientation
+  double width = 1e9;     // |observed - predicted width| / predicted width
+  double angle_deg = 90;  // between the observed and the predicted feet-to-head direction
   bool valid = false;
 };
 
@@ -71,13 +72,27 @@ Residual residual(const Camera& cam, const PersonObservation& o, const SizeFitPa
     double x = 0, y = 0;
     cv::Point2d predicted;
     if (!cam.pixel_to_floor(feet, &x, &y)) continue;
-    if (!cam.project(x, y, p.person_height_m, &predicted)) continue;
-    const double r = std::hypot(predicted.x - head.x, predicted.y - head.y) / length;
-    if (r < best.head) {
-      best.head = r;
+    // A region's ends are not the person's axis: its near end is the near side of the feet,
+    // its far end the far side of the head, both along the line from the camera's nadir.
+    const double r = std::hypot(x, y);
+    const double ox = r > 1e-6 ? x / r : 0, oy = r > 1e-6 ? y / r : 0;
+    x += ox * p.feet_offset_m;
+    y += oy * p.feet_offset_m;
+    cv::Point2d cam_feet;
+    if (!cam.project(x, y, 0, &cam_feet)) continue;
+    if (!cam.project(x + ox * p.head_radius_m, y + oy * p.head_radius_m, p.person_height_m,
+                     &predicted))
+      continue;
+    const double miss = std::hypot(predicted.x - head.x, predicted.y - head.y) / length;
+    if (miss < best.head) {
+      best.head = miss;
       const cv::Vec3d s = cam.to_camera(x, y, p.shoulder_height_m);
       const double w = cam.f * p.shoulder_width_m / s[2];
       best.width = std::abs(o.width_px - w) / std::max(w, 1.0);
+      const cv::Point2d seen = head - feet, want = predicted - cam_feet;
+      const double n = cv::norm(seen) * cv::norm(want);
+      best.angle_deg =
+          n > 1e-9 ? std::acos(std::clamp(seen.dot(want) / n, -1.0, 1.0)) / kDeg : 90.0;
       best.valid = true;
     }
   }
@@ -108,6 +123,45 @@ Result<Calibration> upright_camera(double focal_px, double tilt_deg, double heig
   const Camera cam(focal_px, tilt_deg, height_m, image);
   return Calibration::from_homography(cam.floor_to_image().inv(), image, std::nullopt,
                                       CameraGeometry{height_m, {0, 0}});
+}
+
+Status validate_size_model_params(const SizeModelParams& p) {
+  const auto bad = [](const char* key, double v, const char* range) {
+    return Error{ErrorCode::BadInput, fmt::format("{} {} is out of range {}", key, v, range)};
+  };
+  if (!(p.person_height_m > 1 && p.person_height_m <= 2.5))
+    return bad("person_height_m", p.person_height_m, "(1, 2.5]");
+  if (!(p.shoulder_width_m > 0.2 && p.shoulder_width_m <= 1))
+    return bad("shoulder_width_m", p.shoulder_width_m, "(0.2, 1]");
+  if (!(p.fov_deg == 0 || (p.fov_deg > 0 && p.fov_deg < 170)))
+    return bad("fov_deg", p.fov_deg, "(0, 170) or 0 (unknown)");
+  if (p.min_observations < 10 || p.min_observations > 100000)
+    return bad("min_observations", p.min_observations, "[10, 100000]");
+  if (!(p.min_agreement > 0 && p.min_agreement <= 1))
+    return bad("min_agreement", p.min_agreement, "(0, 1]");
+  if (!(p.default_camera_height_m > p.person_height_m && p.default_camera_height_m <= 200))
+    return bad("default_camera_height_m", p.default_camera_height_m, "(person_height_m, 200]");
+  if (!(p.default_tilt_deg >= 0 && p.default_tilt_deg <= 80))
+    return bad("default_tilt_deg", p.default_tilt_deg, "[0, 80]");
+  if (!(p.default_fov_deg > 0 && p.default_fov_deg < 170))
+    return bad("default_fov_deg", p.default_fov_deg, "(0, 170)");
+  return Ok{};
+}
+
+SizeFitParams size_fit_params(const SizeModelParams& p) {
+  SizeFitParams f;
+  f.person_height_m = p.person_height_m;
+  f.shoulder_width_m = p.shoulder_width_m;
+  if (p.fov_deg > 0) f.fov_deg = p.fov_deg;
+  f.min_observations = p.min_observations;
+  f.min_inlier_share = p.min_agreement;
+  return f;
+}
+
+Result<Calibration> default_camera(const SizeModelParams& p, cv::Size image) {
+  if (Status ok = validate_size_model_params(p); !ok) return ok.error();
+  const double focal = 0.5 * image.width / std::tan(0.5 * p.default_fov_deg * kDeg);
+  return upright_camera(focal, p.default_tilt_deg, p.default_camera_height_m, image);
 }
 
 Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, cv::Size image,
@@ -187,6 +241,9 @@ Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, 
     errors.push_back(r.head);
     inliers += r.valid && r.head <= p.inlier_fraction;
   }
+  std::vector<double> angles;
+  for (const PersonObservation& o : observations) angles.push_back(residual(cam, o, p).angle_deg);
+  std::nth_element(angles.begin(), angles.begin() + n / 2, angles.end());
   std::nth_element(errors.begin(), errors.begin() + n / 2, errors.end());
   SizeFit fit;
   fit.focal_px = cam.f;
@@ -196,6 +253,14 @@ Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, 
   fit.observations = n;
   fit.inlier_share = static_cast<double>(inliers) / n;
   fit.median_error = errors[static_cast<size_t>(n / 2)];
+  fit.median_angle_deg = angles[static_cast<size_t>(n / 2)];
+  if (fit.median_angle_deg > p.max_median_angle_deg) {
+    return Error{ErrorCode::BadInput,
+                 fmt::format("the isolated people's streaks are {:.0f} deg off the best upright "
+                             "camera's (median of {}; at most {:.0f}): the camera looks rolled, "
+                             "or the regions are not upright people",
+                             fit.median_angle_deg, n, p.max_median_angle_deg)};
+  }
   if (fit.inlier_share < p.min_inlier_share) {
     return Error{ErrorCode::BadInput,
                  fmt::format("only {:.0f} % of {} isolated people agree with an upright camera "

@@ -61,6 +61,10 @@ Camera make_camera(const SyntheticConfig& c) {
   cam.focal = c.width * 0.5 / std::tan(c.fov_deg * M_PI / 360.0);
   cam.cx = c.cx;
   cam.cy = c.cy;
+  if (c.tilt_deg > 0) {
+    cam.sin_tilt = std::sin(c.tilt_deg * M_PI / 180);
+    cam.cos_tilt = std::cos(c.tilt_deg * M_PI / 180);
+  }
   return cam;
 }
 
@@ -90,7 +94,7 @@ SyntheticSource::Impl::Impl(const SyntheticConfig& c)
       cam.image_to_floor(), cv::Size(cfg.width, cfg.height), std::nullopt,
       CameraGeometry{cfg.camera_height_m, cv::Point2d(cfg.cx, cfg.cy)});
   if (cal) calib = std::move(*cal);
-  floor = synth::render_floor(cam, cfg.seed);
+  floor = synth::render_floor(cam, cfg.seed, cfg.floor == SyntheticFloor::Zebra);
   noise_tile = synth::make_noise_tile(cfg.width, cfg.height, cfg.noise, cfg.seed);
   canvas.depth.create(cfg.height, cfg.width, CV_32FC1);
   canvas.labels.create(cfg.height, cfg.width, CV_16UC1);
@@ -115,8 +119,12 @@ void SyntheticSource::Impl::render(cv::Mat& image) {
   shadow_ids.resize(n, 0);
   for (size_t i = 0; i < n && cfg.shadow > 0; ++i) {
     if (!world.active(i)) continue;
-    if (shadow_ids[i] != people[i].id) {
-      shadows[i] = synth::make_shadow_sprite(cam, light, people[i].look);
+    if (cam.tilted()) {
+      shadows[i] =
+          synth::make_shadow_sprite(cam, light, people[i].look, cfg.shadow_softness, people[i].pos);
+    } else if (shadow_ids[i] != people[i].id) {
+      shadows[i] = synth::make_shadow_sprite(cam, light, people[i].look, cfg.shadow_softness,
+                                             {cam.cx, cam.cy});
       shadow_ids[i] = people[i].id;
     }
     synth::draw_shadow(cam, shadows[i], people[i].pos, cfg.shadow, floor, image);

@@ -8,8 +8,8 @@
 //   ellipsoids against a depth buffer (labels: which person each pixel shows) -> global
 //   illumination gain (lights, drift, gradient) -> sensor noise from a precomputed tile at a
 //   random offset -> true mask and per-person pixel counts from the labels.
-// The camera looks straight down, so a ray's parameter t along (dx, dy, -1) is H - z at the
-// hit point: nearer the camera = smaller t = higher above the floor.
+// A ray's parameter t is the depth along the optical axis (Camera): along one ray, nearer the
+// camera = smaller t.
 
 #include <cmath>
 #include <cstdint>
@@ -38,28 +38,92 @@ private:
   uint64_t s_[4];
 };
 
-// Pinhole at height H above the nadir (cx, cy), looking straight down; image x along floor +x,
-// image y along floor -y. Principal point at the image centre.
+// Pinhole at height H above the nadir (cx, cy), tilted by `tilt` from looking straight down
+// towards floor +y (0: straight down); image x along floor +x, image up towards floor +y.
+// Principal point at the image centre, square pixels, no roll. In camera coordinates a point
+// is (right, down, depth); a pixel's ray from the camera centre C is C + t D with
+// D = right (u - u0) / f + down (v - v0) / f + axis, so t is the depth along the optical axis
+// (straight down: H - z at the hit point).
 struct Camera {
   double height = 4.5;
   double focal = 320;  // pixels
   double u0 = 319.5, v0 = 239.5;
   double cx = 0, cy = 0;
   int width = 640, image_height = 480;
+  double sin_tilt = 0, cos_tilt = 1;
+  // How far from the nadir the floor is modelled (and people walk) when the view reaches the
+  // horizon or close to it, as a multiple of the height.
+  static constexpr double kMaxRange = 4;
 
+  [[nodiscard]] bool tilted() const { return sin_tilt != 0; }
+  // Floor-frame unit vectors of the camera's axes.
+  [[nodiscard]] cv::Vec3d down() const { return {0, -cos_tilt, -sin_tilt}; }
+  [[nodiscard]] cv::Vec3d axis() const { return {0, sin_tilt, -cos_tilt}; }
+  // Depth along the optical axis of a floor-frame point.
+  [[nodiscard]] double depth(double /*x*/, double y, double z) const {
+    return (y - cy) * sin_tilt - (z - height) * cos_tilt;
+  }
   [[nodiscard]] cv::Point2d project(double x, double y, double z) const {
-    const double s = focal / (height - z);
-    return {u0 + s * (x - cx), v0 - s * (y - cy)};
+    const double dy = y - cy, dz = z - height;
+    const double s = focal / std::max(1e-6, dy * sin_tilt - dz * cos_tilt);
+    return {u0 + s * (x - cx), v0 + s * (-dy * cos_tilt - dz * sin_tilt)};
+  }
+  // The ray direction through pixel (u, v) in the floor frame (component 1 along the axis).
+  [[nodiscard]] cv::Vec3d ray(double u, double v) const {
+    const double a = (u - u0) / focal, b = (v - v0) / focal;
+    return {a, -b * cos_tilt + sin_tilt, -b * sin_tilt - cos_tilt};
+  }
+  [[nodiscard]] cv::Matx33d floor_to_image() const {
+    // Columns: K R's first two columns and K R (-C), R's rows the camera's axes.
+    const cv::Matx33d k(focal, 0, u0, 0, focal, v0, 0, 0, 1);
+    const cv::Vec3d r(1, 0, 0), d = down(), a = axis(), c(cx, cy, height);
+    const cv::Matx33d rt(r[0], r[1], -r.dot(c), d[0], d[1], -d.dot(c), a[0], a[1], -a.dot(c));
+    return k * rt;
   }
   [[nodiscard]] cv::Matx33d image_to_floor() const {
-    const double k = height / focal;
-    return {k, 0, cx - k * u0, 0, -k, cy + k * v0, 0, 0, 1};
+    if (!tilted()) {  // exact, as the untilted camera always had it
+      const double k = height / focal;
+      return {k, 0, cx - k * u0, 0, -k, cy + k * v0, 0, 0, 1};
+    }
+    return floor_to_image().inv();
   }
-  // Floor rectangle whose points image inside the frame (x0, y0, x1, y1).
+  // The floor point imaged at (u, v); false above the horizon or beyond kMaxRange.
+  bool pixel_to_floor(double u, double v, cv::Point2d* p) const {
+    const cv::Vec3d d = ray(u, v);
+    if (d[2] >= -1e-9) return false;
+    const double t = height / -d[2];
+    *p = {cx + t * d[0], cy + t * d[1]};
+    return std::hypot(p->x - cx, p->y - cy) <= kMaxRange * height;
+  }
+  // Floor rectangle whose points image inside the frame (x0, y0, x1, y1), within kMaxRange.
   [[nodiscard]] cv::Vec4d floor_view() const {
-    const double k = height / focal;
-    return {cx - k * (u0 + 0.5), cy - k * (image_height - v0 - 0.5), cx + k * (width - u0 - 0.5),
-            cy + k * (v0 + 0.5)};
+    if (!tilted()) {
+      const double k = height / focal;
+      return {cx - k * (u0 + 0.5), cy - k * (image_height - v0 - 0.5), cx + k * (width - u0 - 0.5),
+              cy + k * (v0 + 0.5)};
+    }
+    // The image border sampled; rays above the horizon or too far are cut at kMaxRange.
+    double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
+    const auto add = [&](double u, double v) {
+      cv::Vec3d d = ray(u, v);
+      const double reach = kMaxRange * height;
+      cv::Point2d p;
+      if (d[2] < -1e-9 && std::hypot(d[0], d[1]) * height / -d[2] <= reach) {
+        p = {cx + d[0] * height / -d[2], cy + d[1] * height / -d[2]};
+      } else {
+        const double n = std::max(1e-9, std::hypot(d[0], d[1]));
+        p = {cx + d[0] / n * reach, cy + d[1] / n * reach};
+      }
+      x0 = std::min(x0, p.x), y0 = std::min(y0, p.y), x1 = std::max(x1, p.x),
+      y1 = std::max(y1, p.y);
+    };
+    const double w = width - 0.5, h = image_height - 0.5;
+    for (int i = 0; i <= 16; ++i) {
+      const double f = i / 16.0;
+      add(-0.5 + f * width, -0.5), add(-0.5 + f * width, h);
+      add(-0.5, -0.5 + f * image_height), add(w, -0.5 + f * image_height);
+    }
+    return {x0, y0, x1, y1};
   }
 };
 
@@ -167,17 +231,23 @@ SyntheticConfig clamp_synthetic_config(SyntheticConfig config);
 // of the head detector, head_patches.cpp).
 Appearance random_appearance(Rng& rng);
 
-cv::Mat render_floor(const Camera& cam, uint64_t seed);
+cv::Mat render_floor(const Camera& cam, uint64_t seed, bool zebra = false);
 cv::Mat make_noise_tile(int width, int height, double sigma, uint64_t seed);
-// A person's shadow on the floor, as alpha around the feet's pixel: the floor is imaged at one
-// scale everywhere (the camera looks straight down), so the shadow's image depends only on the
-// person's build and the light, and is made once per person.
+// A person's shadow on the floor, as alpha around the feet's pixel. A camera looking straight
+// down images the floor at one scale everywhere, so there the shadow's image depends only on
+// the person's build and the light and is made once per person (feet at the nadir); a tilted
+// camera's sprite is made where the person stands, every frame.
 struct ShadowSprite {
   cv::Mat alpha;                // CV_8UC1, 255 = full shadow
   cv::Point offset;             // of alpha's top-left from the feet's pixel
   std::vector<cv::Vec2i> rows;  // per row: first, last column with alpha > 0
 };
-ShadowSprite make_shadow_sprite(const Camera& cam, const Light& light, const Appearance& look);
+ShadowSprite make_shadow_sprite(const Camera& cam, const Light& light, const Appearance& look,
+                                double softness, cv::Point2d feet);
+inline ShadowSprite make_shadow_sprite(const Camera& cam, const Light& light,
+                                       const Appearance& look) {
+  return make_shadow_sprite(cam, light, look, 1.0, {cam.cx, cam.cy});
+}
 void draw_shadow(const Camera& cam, const ShadowSprite& sprite, cv::Point2d feet, double strength,
                  const cv::Mat& floor, cv::Mat& bgr);
 void body_ellipsoids(const Person& p, const Camera& cam, uint16_t label,

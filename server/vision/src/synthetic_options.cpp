@@ -111,13 +111,15 @@ constexpr DoubleKey kDoubleKeys[] = {
     {"drift_period", &SyntheticConfig::drift_period_s, 1, 36000},
     {"shadow", &SyntheticConfig::shadow, 0, 0.9},
     {"light_azimuth", &SyntheticConfig::light_azimuth_deg, -360, 360},
-    {"light_elevation", &SyntheticConfig::light_elevation_deg, 15, 90},
+    {"light_elevation", &SyntheticConfig::light_elevation_deg, 10, 90},
+    {"shadow_softness", &SyntheticConfig::shadow_softness, 0, 2},
+    {"tilt", &SyntheticConfig::tilt_deg, 0, 60},
 };
 
 constexpr const char* kKnownKeys =
     "people, seed, width, height, fps, frames, realtime, camera_height, fov, cx, cy, noise, "
     "speed, groups, standstill, stop_min, stop_max, empty, lights, off_gain, off_gradient, drift, "
-    "drift_period, shadow, light_azimuth, light_elevation";
+    "drift_period, shadow, light_azimuth, light_elevation, shadow_softness, tilt, floor";
 
 Status set_option(SyntheticConfig& c, std::string_view key, std::string_view value) {
   for (const DoubleKey& k : kDoubleKeys) {
@@ -152,6 +154,11 @@ Status set_option(SyntheticConfig& c, std::string_view key, std::string_view val
   if (key == "realtime") {
     if (value != "0" && value != "1") return bad(key, value, "0 or 1");
     c.realtime = value == "1";
+    return Ok{};
+  }
+  if (key == "floor") {
+    if (value != "random" && value != "zebra") return bad(key, value, "random or zebra");
+    c.floor = value == "zebra" ? SyntheticFloor::Zebra : SyntheticFloor::Random;
     return Ok{};
   }
   if (key == "lights") {
@@ -228,6 +235,7 @@ std::string format_synthetic_options(const SyntheticConfig& c) {
             .append(num(c.lights[i].time_s));
     }
   }
+  if (c.floor == SyntheticFloor::Zebra) s += ",floor=zebra";
   return s;
 }
 

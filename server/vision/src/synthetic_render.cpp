@@ -99,11 +99,13 @@ double Rng::gauss() {
 // ---------------------------------------------------------------------------------------------
 // The floor: one of four styles (square tiles, two-tone large tiles, concrete with joints,
 // brick pavers), with per-tile tone, low-frequency blotches, static grain, painted lines, a mat
-// and a ring marking, and a mild lens vignette. Everything is a function of the floor point, so
-// the texture is that of a real floor seen through the camera.
-cv::Mat render_floor(const Camera& cam, uint64_t seed) {
+// and a ring marking, and a mild lens vignette; or a zebra crossing (white bands on asphalt,
+// nothing else). Everything is a function of the floor point, so the texture is that of a real
+// floor seen through the camera; above the horizon a tilted camera sees a dim backdrop.
+cv::Mat render_floor(const Camera& cam, uint64_t seed, bool zebra) {
   Rng rng(seed, 1);
-  const int style = rng.below(4);
+  const int drawn = rng.below(4);
+  const int style = zebra ? 4 : drawn;
   const uint64_t salt = rng.next();
   struct Palette {
     cv::Vec3d a, b;
@@ -139,7 +141,7 @@ cv::Mat render_floor(const Camera& cam, uint64_t seed) {
     double dash;  // 0: solid, else dash period (metres)
   };
   std::vector<Stripe> stripes;
-  const int n_stripes = rng.below(3);
+  const int n_stripes = zebra ? 0 : rng.below(3);
   for (int i = 0; i < n_stripes; ++i) {
     const double ang = rng.uniform(0, M_PI);
     Stripe s;
@@ -150,29 +152,56 @@ cv::Mat render_floor(const Camera& cam, uint64_t seed) {
     s.dash = rng.chance(0.4) ? rng.uniform(0.5, 1.0) : 0;
     stripes.push_back(s);
   }
-  const bool has_mat = rng.chance(0.6);
+  const bool has_mat = rng.chance(0.6) && !zebra;
   const cv::Point2d mat_c{view[0] + vw * rng.uniform(0.2, 0.8),
                           view[1] + vh * rng.uniform(0.2, 0.8)};
   const double mat_w = rng.uniform(1.0, 2.0), mat_h = rng.uniform(0.6, 1.2);
   const double mat_ang = rng.uniform(0, M_PI);
   const cv::Vec3d mat_colour = rng.chance(0.5) ? cv::Vec3d(55, 50, 60) : cv::Vec3d(40, 60, 90);
-  const bool has_ring = rng.chance(0.5);
+  const bool has_ring = rng.chance(0.5) && !zebra;
   const cv::Point2d ring_c{view[0] + vw * rng.uniform(0.2, 0.8),
                            view[1] + vh * rng.uniform(0.2, 0.8)};
   const double ring_r = rng.uniform(0.4, 1.0);
   const cv::Vec3d ring_colour(rng.uniform(30, 200), rng.uniform(30, 200), rng.uniform(30, 200));
 
-  const double k = cam.height / cam.focal;  // metres per pixel on the floor
+  // Zebra: bands across floor y (people cross along it), asphalt between them.
+  const double band = rng.uniform(0.45, 0.55), band_phase = rng.uniform(0, 2 * band);
+  const cv::Vec3d asphalt(rng.uniform(55, 75), rng.uniform(55, 75), rng.uniform(58, 80));
+  const cv::Vec3d paint(rng.uniform(215, 235), rng.uniform(220, 238), rng.uniform(220, 240));
+
+  const double k_nadir = cam.height / cam.focal;  // metres per pixel on the floor, looking down
   const double rmax2 = cam.u0 * cam.u0 + cam.v0 * cam.v0;
   cv::Mat floor(cam.image_height, cam.width, CV_8UC3);
   for (int v = 0; v < cam.image_height; ++v) {
     auto* row = floor.ptr<uint8_t>(v);
     for (int u = 0; u < cam.width; ++u) {
-      const double x = cam.cx + (u - cam.u0) * k;
-      const double y = cam.cy - (v - cam.v0) * k;
+      double x = cam.cx + (u - cam.u0) * k_nadir;
+      double y = cam.cy - (v - cam.v0) * k_nadir;
+      double k = k_nadir;
+      const double du = u - cam.u0, dv = v - cam.v0;
+      const double vignette = 1 - 0.16 * (du * du + dv * dv) / rmax2;
+      const double grain = hash01(u, v, salt + 4) - 0.5;
+      if (cam.tilted()) {
+        const cv::Vec3d d = cam.ray(u, v);
+        if (d[2] > -0.02) {  // at or above the horizon
+          const double g = 70 + 20 * clamp01(d[2] * 4);
+          for (int ch = 0; ch < 3; ++ch) row[3 * u + ch] = to_u8(g * vignette + 7 * grain);
+          continue;
+        }
+        // The pixel's footprint: depth over focal length, stretched by the grazing angle.
+        const double t = cam.height / -d[2];
+        x = cam.cx + t * d[0];
+        y = cam.cy + t * d[1];
+        k = t * cv::norm(d) / cam.focal / std::max(0.05, -d[2] / cv::norm(d));
+      }
       cv::Vec3d c;
       double grout_cover = 0;
-      if (style == 3) {  // running bond pavers, 2 * tile by tile
+      if (style == 4) {
+        const double ph = std::fmod(y + band_phase, 2 * band);
+        const double m = ph < 0 ? ph + 2 * band : ph;  // [0, 2 band): paint in [0, band)
+        const double centre = std::abs(m - 0.5 * band) <= band ? m - 0.5 * band : m - 2.5 * band;
+        c = lerp(asphalt, paint, line_cover(centre, band, k));
+      } else if (style == 3) {  // running bond pavers, 2 * tile by tile
         const double by = y / tile;
         const double row_i = std::floor(by);
         const double bx = x / (2 * tile) + 0.5 * std::fmod(std::abs(row_i), 2.0);
@@ -226,9 +255,6 @@ cv::Mat render_floor(const Camera& cam, uint64_t seed) {
         const double d = std::hypot(x - ring_c.x, y - ring_c.y) - ring_r;
         c = lerp(c, ring_colour, line_cover(d, 0.07, k) * 0.85);
       }
-      const double grain = hash01(u, v, salt + 4) - 0.5;
-      const double du = u - cam.u0, dv = v - cam.v0;
-      const double vignette = 1 - 0.16 * (du * du + dv * dv) / rmax2;
       for (int ch = 0; ch < 3; ++ch) row[3 * u + ch] = to_u8(c[ch] * vignette + 7 * grain);
     }
   }
@@ -254,10 +280,16 @@ cv::Mat make_noise_tile(int width, int height, double sigma, uint64_t seed) {
 // head as a short one, cast along the light, with a penumbra that widens with the height of
 // what casts it, and a contact shadow at the feet. The floor is darkened towards
 // (1 - strength); where shadows overlap the darker one wins (one light).
-ShadowSprite make_shadow_sprite(const Camera& cam, const Light& light, const Appearance& look) {
+ShadowSprite make_shadow_sprite(const Camera& cam, const Light& light, const Appearance& look,
+                                double softness, cv::Point2d feet) {
   const double h = look.height;
-  const cv::Point2d P(cam.cx, cam.cy), sd = light.shadow;  // feet at the nadir, pixel (u0, v0)
-  const double ppm = cam.focal / cam.height;               // the floor is imaged at one scale
+  const cv::Point2d P = feet, sd = light.shadow;
+  // Pixels per metre on the floor at the feet (one scale everywhere for a camera looking
+  // down; a tilted one's shrinks with the depth, and foreshortening is left out).
+  const double ppm = cam.focal / std::max(0.1, cam.depth(P.x, P.y, 0));
+  // Penumbra half-widths: a contact blur plus a part growing with the height of what casts
+  // it (an extended light source); softness 0 is a point light, a hard edge of about a pixel.
+  const double blur0 = std::max(0.04 * softness, 0.6 / ppm), blur_h = 0.06 * softness;
   // Segments in pixels: a, b, radius and half penumbra at a and at b.
   struct Seg {
     float ax, ay, bx, by, ra, rb, wa, wb;
@@ -278,9 +310,9 @@ ShadowSprite make_shadow_sprite(const Camera& cam, const Light& light, const App
   };
   const double head_r = look.head_wid * 0.5 + 0.01;
   const Seg segs[2] = {
-      seg(P, P + sd * (0.8 * h), 0.12, look.shoulder * 0.47, 0.04, 0.04 + 0.06 * 0.8 * h),
-      seg(P + sd * (h - 0.25), P + sd * (h - 0.04), head_r, head_r * 0.8, 0.04 + 0.06 * (h - 0.25),
-          0.04 + 0.06 * h),
+      seg(P, P + sd * (0.8 * h), 0.12, look.shoulder * 0.47, blur0, blur0 + blur_h * 0.8 * h),
+      seg(P + sd * (h - 0.25), P + sd * (h - 0.04), head_r, head_r * 0.8,
+          blur0 + blur_h * (h - 0.25), blur0 + blur_h * h),
   };
   const cv::Point2d pc = cam.project(P.x, P.y, 0);
   const auto pcx = static_cast<float>(pc.x), pcy = static_cast<float>(pc.y);
@@ -523,7 +555,8 @@ cv::Vec4d ellipsoid_image_box(const Camera& cam, const Ellipsoid& e) {
   for (int c = 0; c < 8; ++c) {
     const double x = e.centre[0] + ((c & 1) ? ext[0] : -ext[0]);
     const double y = e.centre[1] + ((c & 2) ? ext[1] : -ext[1]);
-    const double z = std::min(e.centre[2] + ((c & 4) ? ext[2] : -ext[2]), cam.height - 0.05);
+    double z = e.centre[2] + ((c & 4) ? ext[2] : -ext[2]);
+    if (!cam.tilted()) z = std::min(z, cam.height - 0.05);
     const cv::Point2d q = cam.project(x, y, z);
     x0 = std::min(x0, q.x), y0 = std::min(y0, q.y), x1 = std::max(x1, q.x), y1 = std::max(y1, q.y);
   }
@@ -560,11 +593,11 @@ cv::Vec3f texture(const Ellipsoid& e, const double* y) {
 
 }  // namespace
 
-// Ray casting: the ray through pixel (u, v) from the camera centre C is C + t D with
-// D = ((u - u0) / f, -(v - v0) / f, -1). In the ellipsoid's unit-sphere coordinates
-// (y = M^-1 (X - centre), M^-1 rows axis_i / semi_i) the ray is o + t d, d linear in (u, v),
-// and hits where |o + t d| = 1. The closest approach of the ray to the centre, dmin, gives the
-// anti-aliased edge (coverage from the distance to the silhouette, in pixels).
+// Ray casting: the ray through pixel (u, v) from the camera centre C is C + t D (Camera::ray;
+// looking straight down D = ((u - u0) / f, -(v - v0) / f, -1)). In the ellipsoid's unit-sphere
+// coordinates (y = M^-1 (X - centre), M^-1 rows axis_i / semi_i) the ray is o + t d, d linear in
+// (u, v), and hits where |o + t d| = 1. The closest approach of the ray to the centre, dmin, gives
+// the anti-aliased edge (coverage from the distance to the silhouette, in pixels).
 void draw_ellipsoid(const Camera& cam, const Light& light, const Ellipsoid& e, Canvas& canvas) {
   const cv::Vec4d box = ellipsoid_image_box(cam, e);
   const int ux0 = std::max(0, static_cast<int>(std::floor(box[0])) - 1);
@@ -577,16 +610,22 @@ void draw_ellipsoid(const Camera& cam, const Light& light, const Ellipsoid& e, C
   for (int i = 0; i < 3; ++i)
     for (int k = 0; k < 3; ++k) r[i][k] = e.axis[i][k] / e.semi[i];
   const cv::Vec3d oc = cv::Vec3d(cam.cx, cam.cy, cam.height) - e.centre;
+  // The ray D(u, v) = right u / f + down v / f + (axis - right u0 / f - down v0 / f), in the
+  // ellipsoid's unit-sphere coordinates: d = da u + db v + dc.
+  const cv::Vec3d down = cam.down(), axis = cam.axis();
   double o[3], da[3], db[3], dc[3];
   for (int i = 0; i < 3; ++i) {
     o[i] = r[i][0] * oc[0] + r[i][1] * oc[1] + r[i][2] * oc[2];
     da[i] = r[i][0] / cam.focal;
-    db[i] = -r[i][1] / cam.focal;
-    dc[i] = -r[i][2] - da[i] * cam.u0 - db[i] * cam.v0;
+    db[i] = (r[i][0] * down[0] + r[i][1] * down[1] + r[i][2] * down[2]) / cam.focal;
+    dc[i] =
+        r[i][0] * axis[0] + r[i][1] * axis[1] + r[i][2] * axis[2] - da[i] * cam.u0 - db[i] * cam.v0;
   }
   const double oo = o[0] * o[0] + o[1] * o[1] + o[2] * o[2];
   const double min_semi = std::min({e.semi[0], e.semi[1], e.semi[2]});
-  const double K = std::max(0.5, cam.focal * min_semi / std::max(0.05, cam.height - e.centre[2]));
+  const double centre_depth = cam.depth(e.centre[0], e.centre[1], e.centre[2]);
+  if (centre_depth < 0.05) return;  // behind the camera
+  const double K = std::max(0.5, cam.focal * min_semi / centre_depth);
   const double lim2 = (1 + 0.5 / K) * (1 + 0.5 / K);
   const double inner2 = (1 - 0.5 / K) * (1 - 0.5 / K);
   float rf[3][3];

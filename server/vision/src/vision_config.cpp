@@ -57,6 +57,18 @@ void describe(ShadowParams& p, F&& f) {
 }
 
 template <class F>
+void describe(SizeModelParams& p, F&& f) {
+  f("person_height_m", p.person_height_m);
+  f("shoulder_width_m", p.shoulder_width_m);
+  f("fov_deg", p.fov_deg);
+  f("min_observations", p.min_observations);
+  f("min_agreement", p.min_agreement);
+  f("default_camera_height_m", p.default_camera_height_m);
+  f("default_tilt_deg", p.default_tilt_deg);
+  f("default_fov_deg", p.default_fov_deg);
+}
+
+template <class F>
 void describe(TrackerParams& p, F&& f) {
   f("lk_window_px", p.lk_window_px);
   f("lk_pyramid_levels", p.lk_pyramid_levels);
@@ -224,7 +236,7 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
     return Error{ErrorCode::BadInput, fmt::format("{}: not JSON: {}", origin, e.what())};
   }
   VisionConfig config;
-  const std::vector<std::string> sections{"codebook", "shadows", "blobs",
+  const std::vector<std::string> sections{"codebook", "shadows", "size_model", "blobs",
                                           "tracker",  "heads",   "description"};
   if (auto err = read_section(doc, config, "", origin, sections)) return *err;
   if (doc.contains("description") && !doc["description"].is_string()) {
@@ -235,6 +247,10 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
   }
   if (doc.contains("shadows")) {
     if (auto err = read_section(doc["shadows"], config.shadows, "/shadows", origin)) return *err;
+  }
+  if (doc.contains("size_model")) {
+    if (auto err = read_section(doc["size_model"], config.size_model, "/size_model", origin))
+      return *err;
   }
   if (doc.contains("blobs")) {
     if (auto err = read_section(doc["blobs"], config.blobs, "/blobs", origin)) return *err;
@@ -266,6 +282,10 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
   }
   if (Status ok = validate_shadow_params(config.shadows); !ok) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /shadows: {}", origin, ok.error().message)};
+  }
+  if (Status ok = validate_size_model_params(config.size_model); !ok) {
+    return Error{ErrorCode::BadInput,
+                 fmt::format("{}: /size_model: {}", origin, ok.error().message)};
   }
   if (Status ok = validate_blob_params(config.blobs); !ok) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /blobs: {}", origin, ok.error().message)};
@@ -303,6 +323,7 @@ std::string vision_config_json(const VisionConfig& config) {
   json out = write_section(config);
   out["codebook"] = write_section(config.codebook);
   out["shadows"] = write_section(config.shadows);
+  out["size_model"] = write_section(config.size_model);
   out["blobs"] = write_section(config.blobs);
   out["tracker"] = write_section(config.tracker);
   out["heads"] = write_section(config.heads);

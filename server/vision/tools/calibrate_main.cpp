@@ -6,13 +6,20 @@
 //                    [--fisheye-k fx,fy,cx,cy --fisheye-d k1,k2,k3,k4] --out cam.json
 //   throng-calibrate --check cam.json [--image-points ... --floor-points ...]
 //   throng-calibrate --image frame.png --window --floor-points "X,Y;..." --out cam.json
+//   throng-calibrate --from-video SRC --person-height 1.7 [--fov DEG] --out cam.json
+//
+// --from-video fits an upright camera to the people walking in the footage (size_model.hpp):
+// no points needed; the floor's scale comes from the people's mean height (--person-height)
+// and their shoulder width or the lens's horizontal field of view (--fov). The floor's origin
+// is the point under the camera, y pointing away from it along the view.
 //
 // Prints the fit's RMS error on the floor (metres) and each point's residual; --json prints
 // one JSON object instead. With --window the image points are clicked, in the order of the
 // floor points, in an OpenCV window (a display is needed).
 //
 // Exit codes: 0 ok, 2 bad input (malformed option or point list, unreadable or broken file,
-// no display for --window), 3 degenerate points (collinear, repeated: no homography).
+// no display for --window), 3 degenerate points (collinear, repeated: no homography), 4 no camera
+// fits the footage (too few isolated walkers, a rolled camera: the message says which).
 
 #include <cmath>
 #include <cstdio>
@@ -34,6 +41,7 @@
 
 #include "throng/vision/calibration.hpp"
 #include "throng/vision/calibration_points.hpp"
+#include "throng/vision/size_from_video.hpp"
 
 namespace {
 
@@ -42,6 +50,7 @@ namespace tv = throng::vision;
 constexpr int kExitOk = 0;
 constexpr int kExitBadInput = 2;
 constexpr int kExitDegenerate = 3;
+constexpr int kExitNoFit = 4;
 
 struct Failure {
   int code;
@@ -238,6 +247,21 @@ void report(const tv::Calibration& calib, const std::vector<cv::Point2d>& image_
   if (!out.empty()) std::printf("wrote %s\n", out.c_str());
 }
 
+// How far the fit's camera is from the true one, where the source has one.
+struct TruthGap {
+  double nadir_px = 0;      // between the images of the points under the two cameras
+  double height_ratio = 0;  // fitted / true camera height
+};
+std::optional<TruthGap> truth_gap(const tv::VideoSizeFit& v) {
+  if (!v.truth || !(v.truth->geometry().height_m > 0)) return std::nullopt;
+  const cv::Point2d n = v.truth->geometry().nadir;
+  const cv::Point2d true_nadir(v.truth->floor_to_image(cv::Point2f(n)));
+  return TruthGap{cv::norm(true_nadir - v.fit.nadir_px),
+                  v.fit.camera_height_m / v.truth->geometry().height_m};
+}
+
+int from_video(const tv::VideoSizeFitOptions& options, const std::string& out, bool as_json);
+
 int fail(const Failure& f) {
   std::fprintf(stderr, "throng-calibrate: %s\n", f.message.c_str());
   return f.code;
@@ -248,8 +272,10 @@ int fail(const Failure& f) {
 int main(int argc, char** argv) {
   CLI::App app{"throng-calibrate: compute or check a camera file (image -> floor homography)"};
   std::string size_text, image_points_text, floor_points_text, nadir_text, fk_text, fd_text;
-  std::string out, check, image_file;
-  double camera_height = 0;
+  std::string out, check, image_file, from_video_src, vision_config;
+  double camera_height = 0, person_height = 1.7, fov = 0;
+  int64_t video_frames = 900;
+  int train_frames = 100;
   bool window = false, as_json = false;
   app.add_option("--size", size_text, "image size WIDTHxHEIGHT (pixels)");
   app.add_option("--image-points", image_points_text, "image points \"x,y;x,y;...\" (pixels)");
@@ -263,11 +289,49 @@ int main(int argc, char** argv) {
   app.add_option("--image", image_file, "an image from the camera (its size; --window shows it)");
   app.add_flag("--window", window, "click the image points in a window (needs --image)");
   app.add_flag("--json", as_json, "print one JSON object instead of text");
+  app.add_option("--from-video", from_video_src,
+                 "fit the camera to the people walking in this source (a source URI)");
+  app.add_option("--person-height", person_height,
+                 "--from-video: the people's mean height, metres (sets the floor's scale)")
+      ->capture_default_str();
+  app.add_option("--fov", fov, "--from-video: the lens's horizontal field of view, degrees");
+  app.add_option("--frames", video_frames, "--from-video: read at most this many frames")
+      ->capture_default_str();
+  app.add_option("--train", train_frames,
+                 "--from-video: background training frames (fewer on a shorter clip)")
+      ->capture_default_str();
+  app.add_option("--vision-config", vision_config, "--from-video: a vision configuration JSON");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
     const int code = app.exit(e);
     return code == 0 ? kExitOk : kExitBadInput;
+  }
+
+  if (!from_video_src.empty()) {
+    if (!check.empty() || window || !image_points_text.empty() || !floor_points_text.empty()) {
+      return fail({kExitBadInput,
+                   "--from-video needs no points: do not combine it with --check, --window, "
+                   "--image-points or --floor-points"});
+    }
+    tv::VideoSizeFitOptions options;
+    options.source = from_video_src;
+    options.max_frames = video_frames;
+    options.training_frames = train_frames;
+    if (!vision_config.empty()) {
+      auto config = tv::load_vision_config(vision_config);
+      if (!config) return fail({kExitBadInput, config.error().message});
+      options.config = std::move(*config);
+    }
+    options.config.size_model.person_height_m = static_cast<float>(person_height);
+    options.config.size_model.fov_deg = static_cast<float>(fov);
+    if (tv::Status ok = tv::validate_size_model_params(options.config.size_model); !ok) {
+      return fail({kExitBadInput, "--person-height / --fov: " + ok.error().message});
+    }
+    if (video_frames < 1 || train_frames < 1) {
+      return fail({kExitBadInput, "--frames and --train must be at least 1"});
+    }
+    return from_video(options, out, as_json);
   }
 
   std::vector<cv::Point2d> image_points, floor_points;
@@ -384,3 +448,70 @@ int main(int argc, char** argv) {
   report(*calib, image_points, floor_points, as_json, out);
   return kExitOk;
 }
+
+namespace {
+
+int from_video(const tv::VideoSizeFitOptions& options, const std::string& out, bool as_json) {
+  auto result = tv::fit_size_model_from_video(options);
+  if (!result) {
+    const tv::Error& e = result.error();
+    // Footage that shows no usable camera is told apart from a source that cannot be read.
+    const bool no_fit =
+        e.code == tv::ErrorCode::BadInput && e.message.find("isolated people") != std::string::npos;
+    return fail(
+        {no_fit ? kExitNoFit : kExitBadInput, "cannot calibrate from the footage: " + e.message});
+  }
+  const tv::SizeFit& f = result->fit;
+  if (!out.empty()) {
+    auto st = f.calibration.save(out);
+    if (!st) return fail({kExitBadInput, st.error().message});
+  }
+  const auto gap = truth_gap(*result);
+  if (as_json) {
+    nlohmann::json j;
+    j["source"] = result->uri;
+    j["image_size"] = {result->image.width, result->image.height};
+    j["frames"] = result->frames;
+    j["observations"] = f.observations;
+    j["inlier_share"] = f.inlier_share;
+    j["median_error"] = f.median_error;
+    j["camera_height_m"] = f.camera_height_m;
+    j["tilt_deg"] = f.tilt_deg;
+    j["focal_px"] = f.focal_px;
+    j["nadir_px"] = {f.nadir_px.x, f.nadir_px.y};
+    if (gap) {
+      j["truth"] = {{"camera_height_m", result->truth->geometry().height_m},
+                    {"nadir_error_px", gap->nadir_px},
+                    {"nadir_error_fraction", gap->nadir_px / result->image.width},
+                    {"height_ratio", gap->height_ratio}};
+    }
+    if (!out.empty()) j["out"] = out;
+    std::cout << j.dump() << "\n";
+    return kExitOk;
+  }
+  std::printf(
+      "%s: %lld frames, %d isolated people, %.0f %% agree (median error %.1f %% of a "
+      "body length)\n",
+      result->uri.c_str(), static_cast<long long>(result->frames), f.observations,
+      100 * f.inlier_share, 100 * f.median_error);
+  std::printf(
+      "camera %.2f m above the floor, tilted %.1f deg from straight down, focal %.0f px, "
+      "nadir imaged at (%.0f, %.0f) px\n",
+      f.camera_height_m, f.tilt_deg, f.focal_px, f.nadir_px.x, f.nadir_px.y);
+  if (gap) {
+    std::printf(
+        "true camera %.2f m high: height %+.1f %%, nadir %.1f px off (%.2f %% of the "
+        "width)\n",
+        result->truth->geometry().height_m, 100 * (gap->height_ratio - 1), gap->nadir_px,
+        100 * gap->nadir_px / result->image.width);
+  }
+  if (f.inlier_share < 0.5) {
+    std::printf(
+        "warning: under half of the people agree with the camera; check the result on "
+        "the image (throng-eval --render)\n");
+  }
+  if (!out.empty()) std::printf("wrote %s\n", out.c_str());
+  return kExitOk;
+}
+
+}  // namespace

@@ -46,7 +46,6 @@ struct EvalOptions {
   std::optional<std::filesystem::path> gt_points;   // hand-labelled heads (head_points.hpp)
   double point_radius_fraction = 0.03;              // match radius, fraction of image width
   std::optional<std::filesystem::path> points_out;  // confirmed head points, frame,id,x,y
-  SizeFitParams size_fit;  // without a camera file (not synthetic): the size model's prior
 };
 
 struct ForegroundScore {

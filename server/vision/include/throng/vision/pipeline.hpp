@@ -30,6 +30,7 @@ namespace throng::vision {
 struct VisionConfig {
   CodebookParams codebook;
   ShadowParams shadows;
+  SizeModelParams size_model;  // cameras without a camera file (size_model.hpp)
   BlobParams blobs;
   TrackerParams tracker;
   // "slbp": the head-and-shoulders detector finds people inside the foreground regions
@@ -49,7 +50,8 @@ struct VisionConfig {
   float protect_min_travel_m = 0.5f;
 };
 
-// JSON object with optional sections "codebook", "blobs", "tracker", "heads" (with "model", a
+// JSON object with optional sections "codebook", "shadows", "size_model", "blobs", "tracker",
+// "heads" (with "model", a
 // file name relative to the config file) and keys "detector", "threads", "protect_tracks",
 // "protect_margin_px", "protect_min_travel_m". Unknown keys and wrong types are errors naming the
 // JSON pointer; missing keys keep their defaults; values are range-checked by each part.
@@ -87,6 +89,10 @@ public:
   Status learn_background(const Frame& frame);
   // Forgets every track (ids start again); the background is kept.
   void reset_tracks();
+  // Starts a fresh background training (the operator's relearn-background: the floor changed
+  // for good, a stage set was moved); the tracks are forgotten, as nothing is found while the
+  // model trains. Track ids go on increasing.
+  void relearn_background();
   // Another image <-> floor mapping (a size model learnt from the footage); the tracks are
   // reset, as their floor positions were in the old one.
   void set_calibration(Calibration calibration);
@@ -95,6 +101,9 @@ public:
   // intervals; each fit that moves the camera noticeably replaces the calibration.
   void learn_size_model(SizeFitParams params);
   [[nodiscard]] const std::optional<SizeFit>& size_fit() const { return size_fit_; }
+  // Why no size model holds yet (too few isolated people seen, or the last fit's reason); Ok
+  // once one does, or when none is being learnt.
+  [[nodiscard]] Status size_model_status() const;
 
   // The last frame's foreground after morphological clean-up (0/255), and as the background
   // model gave it.

@@ -22,8 +22,11 @@
 namespace throng::vision {
 
 struct RunnerOptions {
-  std::string source;                                // a source URI (frame.hpp)
-  std::optional<std::filesystem::path> camera_file;  // needed unless the source is synthetic
+  std::string source;  // a source URI (frame.hpp)
+  // Without one, a synthetic source gives its true camera and any other source learns its
+  // person-size model from the footage (config.size_model; size_model.hpp), starting from the
+  // configured default camera.
+  std::optional<std::filesystem::path> camera_file;
   VisionConfig config;
   double retry_min_s = 0.5;  // backoff between attempts to open a missing camera
   double retry_max_s = 5.0;
@@ -44,6 +47,10 @@ struct RunnerStats {
   // or the CPU with the reason the GPU is not or no longer used); empty until the first frame
   // made the model.
   std::string codebook_backend;
+  uint64_t relearns = 0;  // background trainings restarted by relearn_background()
+  // Where the image <-> floor mapping comes from: "camera file", "synthetic", "default camera"
+  // (no camera file, no size model fitted yet) or "size model" (learnt from the footage).
+  std::string calibration_source;
 };
 
 class VisionRunner {
@@ -64,7 +71,12 @@ public:
   };
   [[nodiscard]] Published latest_published() const;
   [[nodiscard]] RunnerStats stats() const;
+  // The calibration the stage started with (the camera file's, or the default camera's until
+  // a size model is learnt).
   [[nodiscard]] const Calibration& calibration() const { return calibration_; }
+  // Starts a fresh background training at the next frame (the operator's relearn-background).
+  // Any thread; requests made before that frame coalesce into one.
+  void relearn_background();
   void stop();
 
 private:
@@ -78,6 +90,8 @@ private:
   std::unique_ptr<FrameSource> source_;
   std::optional<Pipeline> pipeline_;
   std::atomic<bool> stop_{false};
+  std::atomic<bool> relearn_{false};
+  bool learn_size_ = false;
   mutable std::mutex mutex_;  // guards latest_ and stats_
   std::shared_ptr<const TrackSet> latest_;
   std::chrono::steady_clock::time_point published_;
@@ -88,6 +102,9 @@ private:
 // The calibration for a source: the camera file when given, the synthetic camera's own for a
 // `synthetic:` source without one; otherwise an error saying a camera file is needed.
 Result<Calibration> calibration_for(FrameSource& source,
+                                    const std::optional<std::filesystem::path>& camera_file);
+// Whether a source without a camera file must learn its size model (it is not synthetic).
+[[nodiscard]] bool needs_size_model(FrameSource& source,
                                     const std::optional<std::filesystem::path>& camera_file);
 
 }  // namespace throng::vision

@@ -40,13 +40,20 @@ struct SizeFitParams {
   double person_height_m = 1.7;    // (1, 2.5]: the mean height of the people seen
   double shoulder_width_m = 0.45;  // (0.2, 1]: the width seen across a person, at shoulder height
   double shoulder_height_m = 1.45;
+  // How far a region's ends reach beyond the person's axis along the view: the feet (half a
+  // foot and some of a stride) and the head (its radius).
+  double feet_offset_m = 0.1;
+  double head_radius_m = 0.05;
   std::optional<double> fov_deg;  // horizontal field of view, when known: fixes f
   int min_observations = 40;      // isolated people (one per region and frame) before a fit
   double max_tilt_deg = 70;
   // The fit holds when at least this share of observations are within `inlier_fraction` of
   // their body length of the prediction.
-  double min_inlier_share = 0.3;
+  double min_inlier_share = 0.18;
   double inlier_fraction = 0.25;
+  // ... and the median angle between the people's streaks and the camera's is at most this: a
+  // rolled camera's streaks all turn one way, which no upright camera explains.
+  double max_median_angle_deg = 15;
 };
 
 struct SizeFit {
@@ -57,7 +64,8 @@ struct SizeFit {
   cv::Point2d nadir_px;  // where the floor point under the camera is imaged (may be off-image)
   int observations = 0;
   double inlier_share = 0;
-  double median_error = 0;  // of |predicted - observed head| / body length, inliers and not
+  double median_error = 0;      // of |predicted - observed head| / body length, inliers and not
+  double median_angle_deg = 0;  // between observed and predicted feet-to-head directions
 };
 
 // BadInput with the reason when the fit cannot be made or does not hold: too few observations,
@@ -65,6 +73,28 @@ struct SizeFit {
 // regions that are not single people).
 Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, cv::Size image,
                                const SizeFitParams& params = {});
+
+// The size model's policy, section "size_model" of the vision config: the people it assumes and
+// the camera the stage starts from when there is no camera file (kept when the footage never
+// shows enough isolated people to fit one: a clip too short, a floor always crowded).
+struct SizeModelParams {
+  float person_height_m = 1.7f;    // (1, 2.5]
+  float shoulder_width_m = 0.45f;  // (0.2, 1]
+  float fov_deg = 0;               // horizontal field of view when known, (0, 170); 0 unknown
+  int min_observations = 40;       // [10, 100000]
+  // A fit holds when this share of the people agree with it, (0, 1] (SizeFitParams).
+  float min_agreement = 0.18f;
+  // The default camera: an upright pinhole this high, tilted this far from straight down, with
+  // this horizontal field of view. A mast or ceiling camera looking obliquely at a floor.
+  float default_camera_height_m = 6;  // > person_height_m, <= 200
+  float default_tilt_deg = 30;        // [0, 80]
+  float default_fov_deg = 60;         // (0, 170)
+};
+// BadInput naming the first field out of its range.
+[[nodiscard]] Status validate_size_model_params(const SizeModelParams& params);
+[[nodiscard]] SizeFitParams size_fit_params(const SizeModelParams& params);
+// The configured default camera for an image of `image` pixels.
+Result<Calibration> default_camera(const SizeModelParams& params, cv::Size image);
 
 // The camera of a fit's parameters as a Calibration (also what tests build true cameras with).
 Result<Calibration> upright_camera(double focal_px, double tilt_deg, double height_m,

@@ -5,10 +5,10 @@
 // true foreground mask (people, not shadows) and the true camera.
 //
 // The camera is a pinhole at `camera_height` metres above the floor point (cx, cy), looking
-// straight down, with the horizontal field of view `fov`. Each part of a person (legs, arms,
-// torso, shoulders, head) is projected at its own height, so a person near the nadir is seen
-// from above as head and shoulders and one far from it leans outwards, showing a side: the
-// perspective lean grows with the distance from the nadir, as in seed 000 (section 3.1).
+// straight down (or tilted by `tilt`), with the horizontal field of view `fov`. Each part of a
+// person (legs, arms, torso, shoulders, head) is projected at its own height, so a person near the
+// nadir is seen from above as head and shoulders and one far from it leans outwards, showing a
+// side: the perspective lean grows with the distance from the nadir, as in seed 000 (section 3.1).
 //
 // Floor frame: metres, x to the right of the image, y up the image (right-handed, z up towards
 // the camera). Image: pixels, 0-based, origin at the top-left pixel's centre.
@@ -50,7 +50,15 @@
 //   shadow=0.33        how much darker a person's shadow is than the floor, 0..0.9 (0: no shadow)
 //   light_azimuth=35   direction the light comes from, degrees anticlockwise from the floor's
 //                      +x axis (shadows fall the other way); also shades the bodies
-//   light_elevation=55 light elevation above the floor, degrees, 15..90 (90: no shadow offset)
+//   light_elevation=55 light elevation above the floor, degrees, 10..90 (90: no shadow offset;
+//                      10: a low sun, shadows over five times a person's height)
+//   shadow_softness=1  penumbra of the shadows: 1 an overcast-soft edge widening with height,
+//                      0 a point light (the sun): hard edges, 0..2
+//   tilt=0             the camera's tilt from looking straight down towards floor +y (up the
+//                      image), degrees, 0..60: a mast or wall camera; the floor is modelled and
+//                      people walk within 4 camera heights of the nadir
+//   floor=random       the floor's look: random (one of four tiled or paved styles, by seed)
+//                      or zebra (white bands on asphalt across floor y, nothing else)
 // Unknown keys, missing '=', malformed or out-of-range values are Error{BadInput} naming the key.
 
 #include <cstdint>
@@ -72,6 +80,8 @@ struct LightEvent {
   double time_s = 0;  // from the start of the stream
   bool on = false;    // false: lights switched off (gain off_gain), true: back on
 };
+
+enum class SyntheticFloor : uint8_t { Random, Zebra };
 
 struct SyntheticConfig {
   int people = 12;
@@ -100,6 +110,9 @@ struct SyntheticConfig {
   double shadow = 0.33;
   double light_azimuth_deg = 35;
   double light_elevation_deg = 55;
+  double shadow_softness = 1;
+  double tilt_deg = 0;
+  SyntheticFloor floor = SyntheticFloor::Random;
 };
 
 // Parses the options part of a `synthetic:` URI (without the scheme), e.g. "people=12,seed=1".
