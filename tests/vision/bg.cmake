@@ -1,7 +1,7 @@
 # Part "bg" of server/vision: codebook background model and blobs (evaluated in tests/ scope).
 throng_test(throng_vision_bg_tests LABEL unit
   SOURCES unit/vision_bg_codebook_test.cpp unit/vision_bg_blobs_test.cpp
-          unit/vision_shadows_test.cpp
+          unit/vision_shadows_test.cpp unit/vision_bg_training_test.cpp
   LIBS throng::vision)
 
 if(THRONG_BUILD_BENCHMARKS)

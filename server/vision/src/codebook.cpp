@@ -21,6 +21,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <condition_variable>
 #include <cstring>
 #include <functional>
@@ -583,15 +584,20 @@ struct CodebookModel::Impl {
     const auto big_n = static_cast<uint16_t>(p.training_frames);
     const uint16_t first = static_cast<uint16_t>(st.frames + 1 - p.training_frames);
     const size_t base = static_cast<size_t>(y) * static_cast<size_t>(size.width);
+    const auto min_hits =
+        static_cast<int>(std::ceil(static_cast<double>(p.training_min_share) * p.training_frames));
     for (int xcol = 0; xcol < size.width; ++xcol) {
       const size_t i = base + static_cast<size_t>(xcol);
+      int top = -1;  // the most frequent word (the first of equals)
+      for (int k = 0; k < m.slots; ++k)
+        if (m.at(k, kF, i) != 0 && (top < 0 || m.at(k, kF, i) > m.at(top, kF, i))) top = k;
       for (int k = m.slots - 1; k >= 0; --k) {
         if (m.at(k, kF, i) == 0) continue;
         // times relative to the first training frame
         const int q = age(m.at(k, kQ, i), first);
         const int pp = age(m.at(k, kP, i), first);
         const int wrapped = std::max<int>(m.at(k, kLambda, i), big_n - q + pp - 1);
-        if (wrapped > p.training_max_gap)
+        if (wrapped > p.training_max_gap || (k != top && m.at(k, kF, i) < min_hits))
           m.remove(k, i);
         else
           m.at(k, kLambda, i) = static_cast<uint16_t>(wrapped);
@@ -918,6 +924,8 @@ Status CodebookModel::validate(const CodebookParams& p, cv::Size size) {
             "training_frames must be in [1, 30000]"),
       check(p.training_max_gap >= 0 && p.training_max_gap <= 30000,
             "training_max_gap must be in [0, 30000]"),
+      check(p.training_min_share >= 0 && p.training_min_share <= 1,
+            "training_min_share must be in [0, 1]"),
       check(p.max_codewords >= 1 && p.max_codewords <= 8, "max_codewords must be in [1, 8]"),
       check(p.cache_codewords >= 0 && p.cache_codewords <= 4, "cache_codewords must be in [0, 4]"),
       check(p.aux_codewords >= 0 && p.aux_codewords <= 4, "aux_codewords must be in [0, 4]"),

@@ -15,6 +15,7 @@
 #include <algorithm>
 #include <array>
 #include <bit>
+#include <cmath>
 #include <cstdio>
 #include <cstdlib>
 #include <optional>
@@ -287,12 +288,15 @@ void run_pixel(uint i) {
 // rest by frequency.
 void run_pixel(uint i) {
   load_M(i);
+  int top = -1;
+  for (int k = 0; k < MS; ++k)
+    if (M[k][FF] != 0u && (top < 0 || M[k][FF] > M[top][FF])) top = k;
   for (int k = MS - 1; k >= 0; --k) {
     if (M[k][FF] == 0u) continue;
     int q = int(age(M[k][FQ], first));
     int pp = int(age(M[k][FP], first));
     int wrapped = max(int(M[k][FLAMBDA]), TRAIN_N - q + pp - 1);
-    if (wrapped > TRAIN_GAP)
+    if (wrapped > TRAIN_GAP || (k != top && M[k][FF] < TRAIN_MIN_HITS))
       remove_M(k);
     else
       M[k][FLAMBDA] = uint(wrapped);
@@ -604,6 +608,8 @@ std::string shader_source(const char* kernel, const Layout& l, const CodebookPar
   def("MOTION", std::to_string(p.motion_threshold));
   def("TRAIN_N", std::to_string(p.training_frames));
   def("TRAIN_GAP", std::to_string(p.training_max_gap));
+  def("TRAIN_MIN_HITS", u(static_cast<int64_t>(std::ceil(static_cast<double>(p.training_min_share) *
+                                                         p.training_frames))));
 
   // Storage: the slot planes over `blocks` buffers; rd/wr address (global slot, word, pixel).
   std::string storage;

@@ -26,6 +26,7 @@ void describe(CodebookParams& p, F&& f) {
   f("eps2", p.eps2);
   f("training_frames", p.training_frames);
   f("training_max_gap", p.training_max_gap);
+  f("training_min_share", p.training_min_share);
   f("max_codewords", p.max_codewords);
   f("cache_codewords", p.cache_codewords);
   f("aux_codewords", p.aux_codewords);

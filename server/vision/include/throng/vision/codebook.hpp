@@ -82,8 +82,14 @@ struct CodebookParams {
   // Training length N in frames, [1, 30000]; the mask is all background until it ends.
   // Words whose maximum negative run length exceeds training_max_gap (T_M, published N/2;
   // 0 = N/2) are pruned at the end, so people walking through training are not learned.
+  // A floor seen in at least half of the frames has a run of at most N/2 and survives.
+  // With a crowd present, words of people who pass often (dark clothes, one after another)
+  // have short runs too: a word matched in fewer than training_min_share of the frames is
+  // pruned as well, unless it is the pixel's most frequent (the most frequent word is the
+  // per-pixel robust estimate of the floor: a temporal mode). [0, 1], 0 = Kim's rule alone.
   int training_frames = 100;
   int training_max_gap = 0;
+  float training_min_share = 0.25f;
   // Slots per pixel (fixed; memory is slots x 14 bytes x pixels per codebook).
   int max_codewords = 4;    // M, [1, 8]
   int cache_codewords = 2;  // H, [0, 4]; 0 disables Kim's layered maintenance
@@ -91,7 +97,9 @@ struct CodebookParams {
   // Kim's layered maintenance, in frames: a cache word matched cache_add_frames times (T_add)
   // without a gap longer than cache_drop_frames (T_H) moves to M; M words not matched for
   // delete_frames (T_delete) are dropped. [1, 60000] each; T_add > T_H.
-  int cache_add_frames = 300;  // 10 s: a parked object, not a person pausing
+  // 90 s: a parked object, not a person pausing or standing to watch (a person who stands
+  // still must not become floor within a minute).
+  int cache_add_frames = 2700;
   int cache_drop_frames = 30;  // 1 s
   int delete_frames = 9000;    // 5 min
   // Auxiliary codebook (seed): learns where nothing moves; every aux_period frames
