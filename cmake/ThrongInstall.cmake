@@ -1,7 +1,7 @@
 # `cmake --install` layout (GNUInstallDirs; docs/operations.md):
 #
 #   PREFIX/bin/             throng-server, throng-vision, throng-eval, throng-calibrate  (server)
-#                           throng-client, throng-bots                                   (client)
+#                           throng-client, throng-bots, throng-operator                  (client)
 #   PREFIX/share/throng/    scenes/, vision/, models/: what throng::paths finds next to bin/
 #   PREFIX/share/doc/throng README.md, docs/*.md, SPEC.md
 #   PREFIX/lib/systemd/system/  throng-server.service, throng-server@.service, throng-vision.service
@@ -13,7 +13,7 @@
 include(GNUInstallDirs)
 
 set(THRONG_SERVER_PROGRAMS throng-server throng-vision throng-eval throng-calibrate)
-set(THRONG_CLIENT_PROGRAMS throng-client throng-bots)
+set(THRONG_CLIENT_PROGRAMS throng-client throng-bots throng-operator)
 install(TARGETS ${THRONG_SERVER_PROGRAMS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}
         COMPONENT server)
 install(TARGETS ${THRONG_CLIENT_PROGRAMS} RUNTIME DESTINATION ${CMAKE_INSTALL_BINDIR}

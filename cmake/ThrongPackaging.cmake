@@ -1,6 +1,7 @@
 # CPack: two Debian packages from one build (docs/operations.md):
 #   throng-server  the server, throng-vision, the tools, content, docs, units, /etc/throng
-#   throng-client  throng-client and throng-bots (GL, GLFW: not needed on a server host)
+#   throng-client  throng-client, throng-bots and throng-operator (GL, GLFW: not needed on a
+#                  server host)
 # `cpack -G DEB` in a build configured with -DTHRONG_NATIVE=OFF (a -march=native binary runs only
 # on CPUs like the builder's). Depends come from dpkg-shlibdeps (dpkg-dev).
 if(THRONG_NATIVE)
@@ -40,6 +41,6 @@ set(CPACK_DEBIAN_SERVER_PACKAGE_CONTROL_EXTRA
 
 set(CPACK_DEBIAN_CLIENT_PACKAGE_NAME throng-client)
 set(CPACK_COMPONENT_CLIENT_DESCRIPTION
-    "Throng render client and load-test bots\n throng-client (OpenGL 3.3, window or headless EGL) and throng-bots.")
+    "Throng render client, load-test bots and operator command line\n throng-client (OpenGL 3.3, window or headless EGL), throng-bots and throng-operator.")
 
 include(CPack)

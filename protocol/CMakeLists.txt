@@ -6,6 +6,7 @@ add_library(throng_protocol
   src/crypto.cpp
   src/sequence.cpp
   src/control.cpp
+  src/operator_names.cpp
   src/packet.cpp
   src/quantize.cpp
   src/snapshot.cpp

@@ -19,7 +19,7 @@ if(THRONG_BUILD_TESTS)
     LIBS throng::sim)
   target_include_directories(throng_sim_unit_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/sim/src)
   throng_test(throng_scene_unit_tests LABEL unit
-    SOURCES unit/scene_loader_test.cpp
+    SOURCES unit/scene_loader_test.cpp unit/scene_camera_name_test.cpp
     LIBS throng::scene)
   throng_test(throng_sim_scenario_tests LABEL scenario
     SOURCES scenario/sim_scenarios_test.cpp

@@ -21,3 +21,14 @@ target_compile_definitions(throng_server_fusion_e2e_tests PRIVATE
   THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>"
   THRONG_VISION_EXE="$<TARGET_FILE:throng-vision>")
 add_dependencies(throng_server_fusion_e2e_tests throng-server throng-vision)
+
+# throng-operator against throng-server (and throng-vision): a remote camera relearns its
+# background by name; exit codes for done, refused, not admitted, no server, no answer.
+throng_test(throng_operator_cli_tests LABEL integration
+  SOURCES integration/operator_cli_test.cpp
+  LIBS throng::net throng::protocol throng::sim)
+target_compile_definitions(throng_operator_cli_tests PRIVATE
+  THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>"
+  THRONG_VISION_EXE="$<TARGET_FILE:throng-vision>"
+  THRONG_OPERATOR_EXE="$<TARGET_FILE:throng-operator>")
+add_dependencies(throng_operator_cli_tests throng-server throng-vision throng-operator)

@@ -275,7 +275,7 @@ function readEvent(r) {
 
 function readOperatorCommand(r) {
   const m = { type: 'operator_command', requestId: r.u32(), op: r.u8(), arg: r.i32() };
-  if (m.op > 9) r.bad = true;
+  if (m.op > 10) r.bad = true;  // 10 RelearnBackground is the last op
   [m.x, m.y, m.radius, m.value] = readRect(r);
   m.text = r.str(MAX_TEXT_BYTES);
   r.finish('OperatorCommand');

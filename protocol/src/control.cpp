@@ -265,7 +265,7 @@ Expected<ControlMessage> read_operator_command(ByteReader& r) {
   OperatorCommand m;
   m.request_id = r.u32();
   const uint8_t op = r.u8();
-  bool bad = op > static_cast<uint8_t>(OperatorOp::MoveZone);
+  bool bad = op >= kOperatorOpCount;
   m.op = static_cast<OperatorOp>(op);
   m.arg = r.i32();
   m.x = r.f32();

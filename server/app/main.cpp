@@ -13,7 +13,9 @@
 // commands and the newest track set of every camera (local, or remote throng-vision
 // processes), hands them to the director (server/game: fusion, teams, game rules, the world's
 // step unless an operator paused it), records them (--record), and on snapshot ticks hands the
-// network one quantized view of the world. Nothing here waits on a socket or a camera.
+// network one quantized view of the world. An operator's command for the cameras
+// (relearn-background) is answered here: the director owns no camera. Nothing here waits on a
+// socket or a camera.
 //
 // --replay FILE runs a recording instead: the same inputs, tick by tick, with no network and
 // no camera, checking the world's state hash after every tick (docs/game.md).
@@ -52,6 +54,7 @@
 #include <CLI/CLI.hpp>
 #include <nlohmann/json.hpp>
 
+#include "camera_commands.hpp"
 #include "metrics_runtime.hpp"
 #include "net_runtime.hpp"
 #include "spectator_runtime.hpp"
@@ -501,6 +504,12 @@ RunTotals run_loop(Director& director, const Options& options, const Attachments
             a.remote->receive(tracks->session, tracks->tracks, tracks->received_unix_us, now_s);
           }
           continue;
+        }
+        if (const auto* op = std::get_if<throng::net::OperatorRequest>(&c)) {
+          // A cameras' command is answered here, where the cameras are; it goes on to the
+          // director all the same, so that the recording keeps every operator's command.
+          if (auto result = throng::app::camera_command(*op, a.vision, a.net->server.get()))
+            a.net->server->send_operator_result(op->session, *result);
         }
         commands.push_back(std::move(c));
       }

@@ -2,11 +2,14 @@
 // "vision on an embedded device, simulation on a remote computer"). It runs one camera through
 // vision::VisionRunner and sends every new track set to a throng-server over the control
 // channel as a vision-role client (protocol/SPEC.md §3.10), through net::TrackSender: the
-// camera never waits for the network, and a server that goes away is reconnected.
+// camera never waits for the network, and a server that goes away is reconnected. The sets
+// name the camera by --camera-name (by default a name made from the URI), which stays the same
+// across reconnects: an operator's relearn-background for that name, forwarded by the server,
+// restarts the background training.
 //
-//   throng-vision --server HOST:PORT --camera URI [--camera-file F] [--vision-config F]
-//                 [--name N] [--secret S | env THRONG_VISION_SECRET] [--seconds S]
-//                 [--codebook-backend cpu|gpu] [--log-level L]
+//   throng-vision --server HOST:PORT --camera URI [--camera-name NAME] [--camera-file F]
+//                 [--vision-config F] [--name N] [--secret S | env THRONG_VISION_SECRET]
+//                 [--seconds S] [--codebook-backend cpu|gpu] [--log-level L]
 //
 // Exit codes: 0 done (--seconds, SIGINT/SIGTERM, or a finite source ended), 2 a bad --server
 // address, 4 the server refused the credentials or the protocol version, 5 a camera that can
@@ -32,6 +35,8 @@
 #include "throng/net/track_sender.hpp"
 #include "throng/paths/content_dir.hpp"
 #include "throng/protocol/control.hpp"
+#include "throng/protocol/operator_names.hpp"
+#include "throng/scene/camera_name.hpp"
 #include "throng/vision/runner.hpp"
 
 namespace {
@@ -58,6 +63,7 @@ constexpr double kReanchorLateS = 0.002;
 struct Options {
   std::string server;
   std::string camera;
+  std::string camera_name;  // empty: made from the URI
   std::string camera_file;
   std::string vision_config;
   std::string name = "throng-vision";
@@ -193,18 +199,36 @@ int run(const Options& options) {
     return kExitVisionError;
   }
 
+  const std::string camera_name = options.camera_name.empty()
+                                      ? throng::scene::camera_name_from_uri(options.camera)
+                                      : options.camera_name;
   throng::net::TrackSenderOptions so;
   so.host = where->host;
   so.port = where->port;
   so.name = options.name;
   so.secret = options.secret;
+  so.on_command = [&camera_name, r = (*runner).get()](const throng::protocol::OperatorCommand& c) {
+    if (c.op != throng::protocol::OperatorOp::RelearnBackground) {
+      spdlog::warn("server sent operator command {}: not a vision process's, ignored",
+                   throng::protocol::operator_op_name(c.op));
+      return;
+    }
+    if (!c.text.empty() && c.text != camera_name) {
+      spdlog::warn("server asked to relearn camera {}: this is camera {}, ignored", c.text,
+                   camera_name);
+      return;
+    }
+    spdlog::info("operator request {}: relearning the background of camera {}", c.request_id,
+                 camera_name);
+    r->relearn_background();
+  };
   auto sender = throng::net::TrackSender::start(std::move(so));
   if (!sender) {
     spdlog::critical("{}", sender.error().message);
     return kExitBadServer;
   }
-  spdlog::info("vision: camera {} running, sending to {}, codebook backend {} requested",
-               options.camera, options.server, wanted_backend);
+  spdlog::info("vision: camera {} ({}) running, sending to {}, codebook backend {} requested",
+               camera_name, options.camera, options.server, wanted_backend);
 
   std::shared_ptr<const throng::vision::TrackSet> last;
   CaptureClock capture_clock;
@@ -229,7 +253,7 @@ int run(const Options& options) {
       last = published.tracks;
       const throng::vision::RunnerStats rs = (*runner)->stats();
       const uint64_t at = capture_clock.unix_us(last->timestamp_s, published.age_s, rs.times.total);
-      (*sender)->send(to_wire(*last, options.camera, ++sequence, at));
+      (*sender)->send(to_wire(*last, camera_name, ++sequence, at));
     }
     if (now >= next_status) {
       const throng::vision::RunnerStats rs = (*runner)->stats();
@@ -239,10 +263,11 @@ int run(const Options& options) {
         spdlog::info("vision: codebook background model on {}", rs.codebook_backend);
         backend_logged = true;
       }
-      const std::string camera =
-          rs.connected ? fmt::format("vision {:.1f} fps, {} confirmed, {:.2f} ms/frame", rs.fps,
-                                     rs.confirmed_tracks, rs.times.total)
-                       : fmt::format("vision: camera down ({})", rs.last_error);
+      std::string camera = rs.connected
+                               ? fmt::format("vision {:.1f} fps, {} confirmed, {:.2f} ms/frame",
+                                             rs.fps, rs.confirmed_tracks, rs.times.total)
+                               : fmt::format("vision: camera down ({})", rs.last_error);
+      if (rs.relearns > 0) camera += fmt::format(", background relearnt {}x", rs.relearns);
       spdlog::info("{} | {}", camera, sender_status(st, options.server));
       next_status = now + std::chrono::seconds(1);
       if (rs.finished && published.tracks == last) {
@@ -275,6 +300,16 @@ int main(int argc, char** argv) {
   app.add_option("--camera", options.camera,
                  "Camera source URI (v4l2:, file:, images:, synthetic:)")
       ->required();
+  app.add_option("--camera-name", options.camera_name,
+                 "The camera's name on the server, for operators (relearn-background NAME); "
+                 "default: made from the --camera URI")
+      ->check(CLI::Validator(
+          [](const std::string& name) {
+            return throng::scene::is_camera_name(name)
+                       ? std::string()
+                       : "must be " + std::string(throng::scene::kCameraNameRule);
+          },
+          "NAME"));
   app.add_option("--camera-file", options.camera_file,
                  "Camera file (image -> floor calibration); needed unless the source is synthetic");
   app.add_option("--vision-config", options.vision_config, "Vision configuration JSON");

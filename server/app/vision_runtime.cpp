@@ -7,6 +7,7 @@
 #include <spdlog/spdlog.h>
 
 #include "throng/paths/content_dir.hpp"
+#include "throng/scene/camera_name.hpp"
 
 namespace throng::app {
 
@@ -20,6 +21,15 @@ void add_vision_options(CLI::App& app, VisionOptions& options) {
   app.add_option("--camera-file", options.camera_file,
                  "Camera file (image -> floor calibration) for --camera");
   app.add_option("--vision-config", options.config, "Vision configuration JSON for --camera");
+  app.add_option("--camera-name", options.camera_name,
+                 "Name of --camera for operators (relearn-background), logs and metrics")
+      ->check(CLI::Validator(
+          [](const std::string& name) {
+            return scene::is_camera_name(name) ? std::string()
+                                               : "must be " + std::string(scene::kCameraNameRule);
+          },
+          "NAME"))
+      ->capture_default_str();
 }
 
 sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc& scene,
@@ -27,7 +37,8 @@ sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc&
   if (!options.enabled || options.camera == "none") return std::unique_ptr<VisionLink>();
   std::vector<sim::CameraDesc> cameras = scene.cameras;
   if (!options.camera.empty()) {
-    cameras = {sim::CameraDesc{options.camera, options.camera_file, options.config}};
+    cameras = {
+        sim::CameraDesc{options.camera, options.camera_file, options.config, options.camera_name}};
   }
   if (cameras.empty()) return std::unique_ptr<VisionLink>();
 
@@ -53,10 +64,11 @@ sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc&
       return sim::Status::error(sim::ErrorCode::InvalidArgument,
                                 "camera " + desc.source + ": " + runner.error().message);
     }
-    spdlog::info("vision: camera {} running", desc.source);
-    // Names are unique even when two cameras share a source string.
+    spdlog::info("vision: camera {} ({}) running", desc.name, desc.source);
+    // Fusion's name for it too: the scene keeps names unique, and a remote camera's carries a
+    // ':' (RemoteTracks), which no camera name has.
     Camera cam;
-    cam.name = fmt::format("camera{}:{}", k, desc.source);
+    cam.name = desc.name;
     cam.runner = std::move(*runner);
     link->cameras_.push_back(std::move(cam));
   }
@@ -106,6 +118,16 @@ std::vector<VisionLink::CameraStatus> VisionLink::cameras() const {
   std::vector<CameraStatus> out;
   for (const Camera& cam : cameras_) out.push_back({cam.name, cam.runner->stats()});
   return out;
+}
+
+bool VisionLink::relearn_background(std::string_view name) {
+  bool found = false;
+  for (Camera& cam : cameras_) {
+    if (!name.empty() && cam.name != name) continue;
+    cam.runner->relearn_background();
+    found = true;
+  }
+  return found;
 }
 
 void RemoteTracks::receive(uint32_t session, const protocol::TrackSet& set,

@@ -16,6 +16,7 @@
 #include <map>
 #include <memory>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include <CLI/CLI.hpp>
@@ -33,6 +34,7 @@ struct VisionOptions {
   std::string camera;       // --camera URI: replaces the scene's cameras ("none": no camera)
   std::string camera_file;  // --camera-file FILE (with --camera)
   std::string config;       // --vision-config FILE (with --camera; the scene names its own)
+  std::string camera_name = "camera-0";  // --camera-name NAME (with --camera)
 };
 
 void add_vision_options(CLI::App& app, VisionOptions& options);
@@ -48,11 +50,14 @@ public:
   // Appends the newest set of each camera that has published one.
   void collect(fusion::TickTracks& out);
   struct CameraStatus {
-    std::string name;
+    std::string name;  // the scene's (CameraDesc::name), or --camera-name
     vision::RunnerStats stats;
   };
   [[nodiscard]] std::vector<CameraStatus> cameras() const;
   [[nodiscard]] size_t camera_count() const { return cameras_.size(); }
+  // Starts a fresh background training of the camera of that name (empty: of every camera) at
+  // its next frame; false when there is none of that name. Any thread.
+  bool relearn_background(std::string_view name);
 
 private:
   struct Camera {

@@ -1,6 +1,6 @@
 # throng_scene: scene files (JSON) to throng::sim::SceneDesc, with errors that name the file
-# and the JSON path of the bad field.
-add_library(throng_scene src/scene_loader.cpp)
+# and the JSON path of the bad field; the rules of camera names.
+add_library(throng_scene src/scene_loader.cpp src/camera_name.cpp)
 add_library(throng::scene ALIAS throng_scene)
 target_include_directories(throng_scene PUBLIC include)
 target_link_libraries(throng_scene PUBLIC throng::sim PRIVATE nlohmann_json::nlohmann_json)

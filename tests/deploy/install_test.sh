@@ -19,7 +19,7 @@ cmake --install "$build" --prefix "$prefix" >"$tmp/install.log" 2>&1 ||
   { cat "$tmp/install.log"; fail "cmake --install"; }
 
 for f in bin/throng-server bin/throng-vision bin/throng-eval bin/throng-calibrate \
-         bin/throng-client bin/throng-bots \
+         bin/throng-client bin/throng-bots bin/throng-operator \
          share/throng/scenes/plaza.json share/throng/scenes/plaza_10k.json \
          share/throng/vision/default.json share/throng/models/head-slbp.json \
          share/doc/throng/operations.md share/doc/throng/SPEC.md share/doc/throng/README.md \

@@ -31,7 +31,7 @@ for f in ./usr/bin/throng-server ./usr/bin/throng-vision ./usr/bin/throng-eval \
   grep -qx "$f" "$tmp/server.files" || fail "throng-server lacks $f"
 done
 # Nothing of the client's, nothing outside /usr and /etc/throng.
-if grep -q 'throng-client\|throng-bots' "$tmp/server.files"; then fail "client programs in throng-server"; fi
+if grep -q 'throng-client\|throng-bots\|throng-operator' "$tmp/server.files"; then fail "client programs in throng-server"; fi
 if grep -v -E '^\./(usr/|etc/$|etc/throng/)' "$tmp/server.files" | grep -q .; then
   fail "throng-server installs outside /usr and /etc/throng: $(grep -v -E '^\./(usr/|etc/$|etc/throng/)' "$tmp/server.files" | head -3)"
 fi
@@ -62,7 +62,7 @@ grep -qx 'User=throng' "$unit" || fail "unit does not run as throng"
 [ "$(stat -c %a "$tmp/root/etc/throng/server.env")" = 600 ] || fail "server.env is not root-only"
 
 dpkg-deb -c "$client" | awk '{print $6}' >"$tmp/client.files"
-for f in ./usr/bin/throng-client ./usr/bin/throng-bots; do
+for f in ./usr/bin/throng-client ./usr/bin/throng-bots ./usr/bin/throng-operator; do
   grep -qx "$f" "$tmp/client.files" || fail "throng-client lacks $f"
 done
 client_depends="$(dpkg-deb -f "$client" Depends)"

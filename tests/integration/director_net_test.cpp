@@ -246,6 +246,33 @@ TEST(DirectorNetTest, WireIdsDoNotDependOnSnapshots) {
   EXPECT_EQ((*replay)->world().size(), (*live)->world().size());
 }
 
+// RelearnBackground is the cameras' (the server answers it): the director takes it with the
+// other commands, so that it is recorded, answers nothing and leaves the world as it was.
+TEST(DirectorNetTest, RelearnBackgroundLeavesTheWorldAlone) {
+  const auto scene = walking_scene(30);
+  auto with = game::Director::create(scene, {1});
+  auto without = game::Director::create(scene, {1});
+  ASSERT_TRUE(with.ok() && without.ok());
+  protocol::OperatorCommand relearn;
+  relearn.request_id = 3;
+  relearn.op = OperatorOp::RelearnBackground;
+  relearn.text = "floor";
+  protocol::OperatorCommand every = relearn;
+  every.text.clear();
+  for (int t = 0; t < 60; ++t) {
+    std::vector<net::Command> cmds;
+    if (t == 5) cmds.push_back(net::OperatorRequest{7, relearn});
+    if (t == 6) cmds.push_back(net::OperatorRequest{7, every});
+    (*with)->tick(cmds, {});
+    (*without)->tick({}, {});
+    EXPECT_TRUE((*with)->take_outbox().results.empty()) << t;
+    (void)(*without)->take_outbox();
+    ASSERT_EQ((*with)->state_hash(), (*without)->state_hash()) << "tick " << t;
+  }
+  EXPECT_FALSE((*with)->paused());
+  EXPECT_EQ((*with)->resets(), 0u);
+}
+
 // Welcome's scene: the goals and the capture zones (marked), and the whole team palette.
 TEST(DirectorNetTest, SceneInfoListsCaptureZonesAndTheTeamPalette) {
   auto scene = walking_scene(0);

@@ -8,6 +8,8 @@
 #include <gtest/gtest.h>
 
 #include <functional>
+#include <mutex>
+#include <vector>
 
 #include "net_server_raw_client.hpp"
 #include "support/scene_builder.hpp"
@@ -109,6 +111,52 @@ TEST(NetVisionTest, VisionProcessIsWelcomedAndItsTracksArrive) {
   EXPECT_GE(got[0].received_unix_us, before);
   EXPECT_LE(got[0].received_unix_us, unix_us());
   EXPECT_EQ(server->counters().track_sets, 1u);
+}
+
+// The cameras a vision session's sets name are where an operator's RelearnBackground goes, for
+// as long as the session lasts; the command reaches that session and no other.
+TEST(NetVisionTest, VisionSessionsCamerasAreKnownAndCommandsReachThem) {
+  net::ServerConfig config = vision_config();
+  config.operator_secret = "op";
+  auto server = start_server(config);
+  ASSERT_TRUE(server);
+  RawClient a(server->port(), quant());
+  RawClient b(server->port(), quant());
+  ASSERT_TRUE(a.hello(Role::Vision, kSecret).welcome);
+  ASSERT_TRUE(b.hello(Role::Vision, kSecret).welcome);
+  EXPECT_TRUE(server->vision_cameras().empty());  // named by TrackSets only
+  // Each set waits for the one before it: two connections' frames may arrive in either order.
+  const auto name = [&](RawClient& v, uint32_t seq, const char* camera, size_t known) {
+    ASSERT_TRUE(v.tcp.send(sample_tracks(seq, camera)));
+    ASSERT_TRUE(wait_until([&] { return server->vision_cameras().size() == known; })) << camera;
+  };
+  name(a, 1, "entrance", 1);
+  name(a, 2, "entrance", 1);  // once per name
+  name(b, 1, "stage", 2);
+  name(a, 3, "balcony", 3);
+  EXPECT_EQ(server->vision_cameras(),
+            (std::vector<net::VisionCamera>{
+                {a.session(), "entrance"}, {b.session(), "stage"}, {a.session(), "balcony"}}));
+
+  protocol::OperatorCommand relearn{4, protocol::OperatorOp::RelearnBackground, 0, 0, 0, "stage"};
+  server->send_to_vision(b.session(), relearn);
+  const auto got = b.tcp.wait_for<protocol::OperatorCommand>(3000ms);
+  ASSERT_TRUE(got);
+  EXPECT_EQ(got->op, protocol::OperatorOp::RelearnBackground);
+  EXPECT_EQ(got->request_id, 4u);
+  EXPECT_EQ(got->text, "stage");
+  EXPECT_FALSE(a.tcp.wait_for<protocol::OperatorCommand>(200ms));  // only the one told
+
+  // Not to a session that is no vision process.
+  RawClient op(server->port(), quant());
+  ASSERT_TRUE(op.hello(Role::Operator, "op").welcome);
+  server->send_to_vision(op.session(), relearn);
+  EXPECT_FALSE(op.tcp.wait_for<protocol::OperatorCommand>(200ms));
+
+  // A session that ends takes its cameras with it.
+  a.tcp.send(protocol::Bye{});
+  ASSERT_TRUE(wait_until([&] { return server->vision_cameras().size() == 1; }));
+  EXPECT_EQ(server->vision_cameras()[0], (net::VisionCamera{b.session(), "stage"}));
 }
 
 TEST(NetVisionTest, WrongOrMissingVisionSecretIsRefused) {
@@ -284,6 +332,43 @@ private:
   uint16_t port_ = 0;
   protocol::FrameParser parser_;
 };
+
+// A command the server forwards reaches the vision process's handler; nothing is answered.
+TEST(TrackSenderTest, CommandsFromTheServerReachTheHandler) {
+  FakeServer fake;
+  std::mutex mutex;
+  std::vector<protocol::OperatorCommand> got;
+  auto options = sender_options(fake.port());
+  options.on_command = [&](const protocol::OperatorCommand& c) {
+    const std::lock_guard lock(mutex);
+    got.push_back(c);
+  };
+  auto sender = net::TrackSender::start(options);
+  ASSERT_TRUE(sender.ok()) << sender.error().message;
+  auto& s = **sender;
+  ASSERT_TRUE(fake.accept(3000ms));
+  const auto hello = fake.next(3000ms);
+  ASSERT_TRUE(hello && std::holds_alternative<protocol::Hello>(*hello));
+  // Before the Welcome the connection is nobody's to command.
+  fake.send(protocol::OperatorCommand{1, protocol::OperatorOp::RelearnBackground, 0, 0, 0, "x"});
+  protocol::Welcome w;
+  w.session_id = 9;
+  w.role = Role::Vision;
+  w.scene.max_x = w.scene.max_y = 10;
+  fake.send(w);
+  ASSERT_TRUE(wait_until([&] { return s.status().connected; }));
+  fake.send(protocol::OperatorCommand{2, protocol::OperatorOp::RelearnBackground, 0, 0, 0, "x"});
+  ASSERT_TRUE(wait_until([&] { return s.status().commands == 1; }));
+  {
+    const std::lock_guard lock(mutex);
+    ASSERT_EQ(got.size(), 1u);
+    EXPECT_EQ(got[0].request_id, 2u);
+    EXPECT_EQ(got[0].text, "x");
+  }
+  EXPECT_TRUE(s.status().connected);
+  EXPECT_FALSE(fake.next(200ms));  // no answer
+  s.stop();
+}
 
 TEST(TrackSenderTest, NewestSetReplacesOneNotYetWritten) {
   FakeServer fake;

@@ -372,7 +372,8 @@ TEST_F(ServerCliTest, SyntheticCameraPeopleBecomeTrackedAgents) {
            "synthetic:people=6,seed=3,realtime=1,cx=20,cy=15", "--vision-config", config.string(),
            "--no-net", "--seconds", "4", "--status-interval", "0.5"});
   ASSERT_TRUE(exited_ok(r));
-  EXPECT_NE(r.output.find("vision: camera synthetic:"), std::string::npos) << r.output;
+  // --camera without --camera-name: named as the scene's first unnamed camera would be.
+  EXPECT_NE(r.output.find("vision: camera camera-0 (synthetic:"), std::string::npos) << r.output;
   EXPECT_GE(max_tracked(r.output), 2) << r.output;
 }
 

@@ -290,7 +290,7 @@ TEST_F(ServerReplayTest, OperatorAndPlayerSessionReplays) {
   throng::test::RawClient op(*port, q);
   ASSERT_TRUE(op.hello(protocol::Role::Operator, "X").welcome) << server.output();
   const auto command = [&](uint32_t id, protocol::OperatorOp what, int32_t arg, float x, float y,
-                           std::string text, float radius, float value) {
+                           std::string text, float radius, float value, bool ok = true) {
     protocol::OperatorCommand c;
     c.request_id = id;
     c.op = what;
@@ -305,12 +305,15 @@ TEST_F(ServerReplayTest, OperatorAndPlayerSessionReplays) {
     EXPECT_TRUE(result) << "no result for request " << id;
     if (result) {
       EXPECT_EQ(result->request_id, id);
-      EXPECT_TRUE(result->ok) << result->message;
+      EXPECT_EQ(result->ok, ok) << result->message;
     }
   };
   command(1, protocol::OperatorOp::SpawnAgents, 25, 20.f, 15.f, "", 3.f, 0.f);
   command(2, protocol::OperatorOp::SetForceParam, 0, 0.f, 0.f, "tau", 0.f, 0.4f);
   command(3, protocol::OperatorOp::SetMode, 0, 0.f, 0.f, "herding", 0.f, 0.f);
+  // The cameras' command (there are none: refused) is recorded too, and replays to the same
+  // hashes: it never touches the world.
+  command(4, protocol::OperatorOp::RelearnBackground, 0, 0.f, 0.f, "", 0.f, 0.f, false);
   std::this_thread::sleep_for(300ms);  // a few ticks of herding
   server.send_signal(SIGINT);
   const ChildResult session = server.wait(kTimeout);
@@ -318,7 +321,7 @@ TEST_F(ServerReplayTest, OperatorAndPlayerSessionReplays) {
   const long ticks = number_after(session.output, "recorded ");
   ASSERT_GT(ticks, 10) << session.output;
 
-  // What the recording holds: the player's join and inputs, the three operator commands.
+  // What the recording holds: the player's join and inputs, the four operator commands.
   auto player_file = throng::record::Player::open(rec.string());
   ASSERT_TRUE(player_file) << player_file.error().message;
   std::set<int> ops;
@@ -337,7 +340,8 @@ TEST_F(ServerReplayTest, OperatorAndPlayerSessionReplays) {
   EXPECT_GE(inputs, 1);
   EXPECT_EQ(ops, (std::set<int>{static_cast<int>(protocol::OperatorOp::SpawnAgents),
                                 static_cast<int>(protocol::OperatorOp::SetForceParam),
-                                static_cast<int>(protocol::OperatorOp::SetMode)}));
+                                static_cast<int>(protocol::OperatorOp::SetMode),
+                                static_cast<int>(protocol::OperatorOp::RelearnBackground)}));
 
   const ChildResult r = replay(rec, {"--threads", "1"});
   ASSERT_TRUE(exited_with(r, 0));

@@ -129,6 +129,32 @@ TEST(VisionCli, MissingRequiredOptionsAreUsageErrors) {
   EXPECT_NE(r.output.find("--server"), std::string::npos) << r.output;
 }
 
+TEST(VisionCli, CameraNameNamesTheTrackSetsAndMustBeUrlSafe) {
+  auto server = start_server("s3cret");
+  ASSERT_TRUE(server);
+  const std::string where = "127.0.0.1:" + std::to_string(server->port());
+  std::vector<std::string> cameras;
+  const RunResult r =
+      run_vision({"--server", where, "--camera", "synthetic:people=1", "--camera-name",
+                  "stage-left", "--secret", "s3cret", "--seconds", "3"},
+                 [&] {
+                   for (auto& c : server->take_commands()) {
+                     if (auto* t = std::get_if<net::TracksReceived>(&c))
+                       cameras.push_back(t->tracks.camera);
+                   }
+                 });
+  ASSERT_TRUE(r.exited) << r.output;
+  EXPECT_EQ(r.exit_code, 0) << r.output;
+  ASSERT_FALSE(cameras.empty()) << r.output;
+  for (const std::string& c : cameras) EXPECT_EQ(c, "stage-left");
+
+  const RunResult bad = run_vision({"--server", where, "--camera", "synthetic:", "--camera-name",
+                                    "stage left", "--seconds", "3"});
+  ASSERT_TRUE(bad.exited) << bad.output;
+  EXPECT_NE(bad.exit_code, 0);
+  EXPECT_NE(bad.output.find("--camera-name"), std::string::npos) << bad.output;
+}
+
 TEST(VisionCli, RefusedCredentialsExitFour) {
   auto server = start_server("right");
   ASSERT_TRUE(server);
@@ -169,7 +195,8 @@ TEST(VisionCli, SyntheticCameraFeedsTheServerOverLoopback) {
   ASSERT_GE(got.size(), 10u) << r.output;
   bool confirmed = false;
   for (size_t i = 0; i < got.size(); ++i) {
-    EXPECT_EQ(got[i].tracks.camera, "synthetic:people=4,seed=3");
+    // No --camera-name: one made from the URI, the same on every connection.
+    EXPECT_EQ(got[i].tracks.camera, "synthetic-people-4-seed-3");
     if (i > 0) {
       EXPECT_GT(got[i].tracks.sequence, got[i - 1].tracks.sequence);
       EXPECT_GE(got[i].tracks.capture_unix_us + 50'000, got[i - 1].tracks.capture_unix_us);

@@ -5,9 +5,12 @@
 
 #include <limits>
 #include <random>
+#include <set>
+#include <string_view>
 
 #include "throng/protocol/bytes.hpp"
 #include "throng/protocol/control.hpp"
+#include "throng/protocol/operator_names.hpp"
 #include "throng/protocol/packet.hpp"
 
 namespace throng::protocol {
@@ -101,6 +104,9 @@ TEST(ControlFrames, EveryMessageRoundTrips) {
   EXPECT_EQ(z.radius, 2.5f);
   EXPECT_EQ(z.value, -0.75f);
   EXPECT_EQ(z.text, "fountain");
+  auto relearn = round_trip(OperatorCommand{7, OperatorOp::RelearnBackground, 0, 0, 0, "floor"});
+  EXPECT_EQ(relearn.op, OperatorOp::RelearnBackground);
+  EXPECT_EQ(relearn.text, "floor");
 
   TrackSet t{"cam-a", 17, 1'700'000'000'123'456ull, {}};
   t.tracks = {{3, TrackState::Confirmed, 1.5f, 2.5f, 0.25f, -1.0f},
@@ -222,8 +228,8 @@ TEST(ControlFrames, OutOfRangeFieldsAreBadValues) {
   EXPECT_TRUE(set_byte(Event{}, 0, 11).has_value());                      // kind 11: ExitFlow
   EXPECT_EQ(set_byte(Bye{}, 0, 5).error(), Drop::BadValue);               // reason 5
   EXPECT_EQ(set_byte(OperatorResult{}, 4, 2).error(), Drop::BadValue);    // bool 2
-  EXPECT_EQ(set_byte(OperatorCommand{}, 4, 10).error(), Drop::BadValue);  // op 10
-  EXPECT_TRUE(set_byte(OperatorCommand{}, 4, 9).has_value());             // op 9: MoveZone
+  EXPECT_EQ(set_byte(OperatorCommand{}, 4, 11).error(), Drop::BadValue);  // op 11
+  EXPECT_TRUE(set_byte(OperatorCommand{}, 4, 10).has_value());            // op 10: relearn
   EXPECT_EQ(set_byte(sample_welcome(), 11, 2).error(), Drop::BadValue);   // encrypted 2
   EXPECT_EQ(set_byte(Bye{ByeReason::Normal, "ab"}, 3, 0xFF).error(), Drop::BadValue);  // UTF-8
   OperatorCommand nan_cmd;
@@ -269,6 +275,24 @@ TEST(ControlFrames, BadTrackSetsAreRefused) {
   EXPECT_EQ(round_trip(over).tracks.size(), kMaxTracks);
 }
 
+// Every op that decodes has a name of its own, and the name finds the op again: the server's
+// log and throng-operator's subcommands use them.
+TEST(OperatorNames, EveryOpHasOneNameThatFindsItAgain) {
+  std::set<std::string_view> names;
+  for (uint8_t v = 0; v < kOperatorOpCount; ++v) {
+    const auto op = static_cast<OperatorOp>(v);
+    const std::string_view name = operator_op_name(op);
+    EXPECT_NE(name, "unknown") << int{v};
+    EXPECT_TRUE(names.insert(name).second) << name << " twice";
+    EXPECT_EQ(operator_op_from_name(name), op) << name;
+  }
+  EXPECT_EQ(operator_op_name(OperatorOp::RelearnBackground), "relearn-background");
+  EXPECT_EQ(operator_op_name(static_cast<OperatorOp>(kOperatorOpCount)), "unknown");
+  EXPECT_FALSE(operator_op_from_name("unknown"));
+  EXPECT_FALSE(operator_op_from_name("Pause"));
+  EXPECT_FALSE(operator_op_from_name(""));
+}
+
 // Property: random TrackSets and OperatorCommands (every op, finite floats of any magnitude,
 // any id and state) come back exactly.
 TEST(ControlFrames, RandomTrackSetsAndCommandsRoundTrip) {
@@ -288,8 +312,9 @@ TEST(ControlFrames, RandomTrackSetsAndCommandsRoundTrip) {
       k = {u32(), static_cast<TrackState>(g() % 3), f32(), f32(), f32(), f32()};
     }
     ASSERT_EQ(round_trip(t), t) << round;
-    OperatorCommand c{u32(), static_cast<OperatorOp>(g() % 10), static_cast<int32_t>(u32()), f32(),
-                      f32(), std::string(g() % 20, 'z')};
+    const auto op = static_cast<OperatorOp>(g() % kOperatorOpCount);
+    OperatorCommand c{u32(), op,    static_cast<int32_t>(u32()),
+                      f32(), f32(), std::string(g() % 20, 'z')};
     c.radius = f32();
     c.value = f32();
     const OperatorCommand c2 = round_trip(c);

@@ -58,6 +58,9 @@ constexpr std::string_view kTrackSet =
 // SPEC.md §9.9
 constexpr std::string_view kDespawnArea =
     "1c0000000501000000070000000000000040000040400000c03f000000000000";
+// SPEC.md §9.10
+constexpr std::string_view kRelearn =
+    "2100000005020000000a00000000000000000000000000000000000000000500666c6f6f72";
 
 const Quantization kQ{0, 0, 10, 10, 60};
 
@@ -356,6 +359,25 @@ TEST(Vectors, OperatorCommandFrame) {
   EXPECT_EQ(f32_at(bytes, 26), 0.0f);  // value
   EXPECT_EQ(le(bytes, 30, 2), 0u);     // text: empty
   EXPECT_EQ(bytes.size(), 32u);
+}
+
+TEST(Vectors, RelearnBackgroundFrame) {
+  const auto bytes = from_hex(kRelearn);
+  const OperatorCommand c{2, OperatorOp::RelearnBackground, 0, 0, 0, "floor"};
+  EXPECT_EQ(encode_frame(c), bytes);
+  EXPECT_EQ(le(bytes, 0, 4), bytes.size() - 4);
+  EXPECT_EQ(bytes[4], 5);           // type OperatorCommand
+  EXPECT_EQ(le(bytes, 5, 4), 2u);   // request id
+  EXPECT_EQ(bytes[9], 10);          // op RelearnBackground
+  EXPECT_EQ(le(bytes, 30, 2), 5u);  // text: the camera's name
+  EXPECT_EQ(std::string(bytes.begin() + 32, bytes.end()), "floor");
+  EXPECT_EQ(bytes.size(), 37u);
+  const auto back = decode_message(std::span(bytes).subspan(4));
+  ASSERT_TRUE(back.has_value());
+  const auto& got = std::get<OperatorCommand>(*back);
+  EXPECT_EQ(got.op, OperatorOp::RelearnBackground);
+  EXPECT_EQ(got.request_id, 2u);
+  EXPECT_EQ(got.text, "floor");
 }
 
 TEST(Vectors, ClientUpdateDatagram) {

@@ -338,6 +338,7 @@ TEST(ShippedScenes, PlazaIsTheSeedSetup) {
   ASSERT_EQ(s.cameras.size(), 1u);
   EXPECT_NE(s.cameras[0].source.find("synthetic:people=12"), std::string::npos);
   EXPECT_NE(s.cameras[0].source.find("lights=off@"), std::string::npos);
+  EXPECT_EQ(s.cameras[0].name, "floor");  // what the docs' relearn-background example names
   EXPECT_EQ(s.game.mode, throng::sim::GameMode::Installation);
   EXPECT_GE(s.game.herding.zones.size(), 2u);
   EXPECT_EQ(s.game.evacuation.exits.size(), 4u);
@@ -855,6 +856,30 @@ std::vector<Broken> broken_cases() {
       {"fusion_unknown_key", B(R"("fusion": {"ghost_timeut": 3})"), "/fusion/ghost_timeut",
        R"(did you mean "ghost_timeout")"},
       {"fusion_negative_late", B(R"("fusion": {"late": 0})"), "/fusion/late", "must be in (0, 60]"},
+      // Camera names
+      {"camera_name_with_space", B(R"("cameras": [{"name": "north gate", "source": "a:"}])"),
+       "/cameras/0/name",
+       R"(must be 1 to 64 characters of A-Z, a-z, 0-9, '.', '_' and '-', got "north gate")"},
+      {"camera_name_with_slash", B(R"("cameras": [{"name": "a/b", "source": "a:"}])"),
+       "/cameras/0/name", "must be 1 to 64 characters"},
+      {"camera_name_empty", B(R"("cameras": [{"name": "", "source": "a:"}])"), "/cameras/0/name",
+       "must be 1 to 64 characters"},
+      {"camera_name_too_long",
+       B(R"("cameras": [{"name": ")" + std::string(65, 'a') + R"(", "source": "a:"}])"),
+       "/cameras/0/name", "must be 1 to 64 characters"},
+      {"camera_name_not_a_string", B(R"("cameras": [{"name": 7, "source": "a:"}])"),
+       "/cameras/0/name", "expected a string"},
+      {"camera_name_twice",
+       B(R"("cameras": [{"name": "floor", "source": "a:"}, {"name": "floor", "source": "b:"}])"),
+       "/cameras/1/name", R"(duplicate camera name "floor" (also /cameras/0/name))"},
+      {"camera_name_is_an_earlier_default",
+       B(R"("cameras": [{"source": "a:"}, {"name": "camera-0", "source": "b:"}])"),
+       "/cameras/1/name", R"(duplicate camera name "camera-0" (also /cameras/0 by default))"},
+      {"camera_default_name_taken",
+       B(R"("cameras": [{"name": "camera-1", "source": "a:"}, {"source": "b:"}])"), "/cameras/1",
+       R"(its default name "camera-1" is taken (/cameras/0/name); give this camera a "name")"},
+      {"camera_unknown_key", B(R"("cameras": [{"nmae": "x", "source": "a:"}])"), "/cameras/0/nmae",
+       R"(did you mean "name")"},
   };
 }
 
@@ -892,6 +917,22 @@ TEST(SceneLoader, BrokenCasesHaveValidNeighbours) {
   ASSERT_TRUE(walls.ok()) << walls.error().message;
   auto syntax = parse_scene("{\n  " + std::string(kBounds) + "\n}", "valid.json");
   ASSERT_TRUE(syntax.ok()) << syntax.error().message;
+}
+
+TEST(SceneLoader, CamerasAreNamedOrNamedByTheirPlace) {
+  const std::string longest(64, 'z');
+  auto r = parse_with_bounds(R"("cameras": [{"source": "v4l2:/dev/video0"},
+                                            {"name": "Floor.north_2-b", "source": "b:"},
+                                            {"source": "c:"},
+                                            {"name": ")" +
+                             longest + R"(", "source": "d:"}])");
+  ASSERT_TRUE(r.ok()) << r.error().message;
+  ASSERT_EQ(r->cameras.size(), 4u);
+  EXPECT_EQ(r->cameras[0].name, "camera-0");  // not made from the source: a scene's names
+  EXPECT_EQ(r->cameras[1].name, "Floor.north_2-b");
+  EXPECT_EQ(r->cameras[2].name, "camera-2");  // its place in the list, named ones counted
+  EXPECT_EQ(r->cameras[3].name, longest);
+  EXPECT_EQ(r->cameras[0].source, "v4l2:/dev/video0");
 }
 
 TEST(SceneLoader, ReadsFusionAndGame) {

@@ -88,12 +88,14 @@ test('SPEC §9 vectors', () => {
   // The delta needs its baseline.
   assert.throws(() => P.decodePart(q, null, bytes('66000000 64000000 35c21e18240a0600 00 01 00000000 ffffffff 06637ac25c05a2e2000000')),
     (e) => e.reason === 'no_baseline');
-  // 9.8, 9.9
+  // 9.8, 9.9, 9.10
   assert.deepEqual(P.decodeFrame(bytes('29000000 09 0300 63616d 03000000 00401e18240a0600 0100 07000000 01 0000c03f 00000040 0000003f 000080be')),
     { type: 'track_set', camera: 'cam', sequence: 3, captureUnixUs: 1700000000000000,
       tracks: [{ id: 7, state: 1, x: 1.5, y: 2, vx: 0.5, vy: -0.25 }] });
   assert.deepEqual(P.decodeFrame(bytes('1c000000 05 01000000 07 00000000 00000040 00004040 0000c03f 00000000 0000')),
     { type: 'operator_command', requestId: 1, op: 7, arg: 0, x: 2, y: 3, radius: 1.5, value: 0, text: '' });
+  assert.deepEqual(P.decodeFrame(bytes('21000000 05 02000000 0a 00000000 00000000 00000000 00000000 00000000 0500 666c6f6f72')),
+    { type: 'operator_command', requestId: 2, op: 10, arg: 0, x: 0, y: 0, radius: 0, value: 0, text: 'floor' });
 });
 
 test('the protocol version is the C++ one', () => {

@@ -225,6 +225,7 @@ std::vector<p::ControlMessage> sample_messages() {
   cmd.value = 0.25f;
   cmd.text = "zone";
   out.emplace_back(cmd);
+  out.emplace_back(p::OperatorCommand{10, p::OperatorOp::RelearnBackground, 0, 0, 0, "floor"});
   out.emplace_back(p::OperatorResult{9, true, "done"});
   p::ServerStats st;
   st.ticks = 123456789012ull;

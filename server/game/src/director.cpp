@@ -16,6 +16,7 @@
 #include "geometry.hpp"
 #include "throng/game/evacuation.hpp"
 #include "throng/game/herding.hpp"
+#include "throng/protocol/operator_names.hpp"
 #include "throng/scene/scene_loader.hpp"
 
 namespace throng::game {
@@ -37,32 +38,6 @@ struct Overloaded : F... {
 };
 template <class... F>
 Overloaded(F...) -> Overloaded<F...>;
-
-const char* op_name(OperatorOp op) {
-  switch (op) {
-    case OperatorOp::Pause:
-      return "pause";
-    case OperatorOp::Resume:
-      return "resume";
-    case OperatorOp::SetMode:
-      return "set-mode";
-    case OperatorOp::SpawnAgents:
-      return "spawn";
-    case OperatorOp::DespawnAgent:
-      return "despawn";
-    case OperatorOp::KickClient:
-      return "kick";
-    case OperatorOp::Reset:
-      return "reset";
-    case OperatorOp::DespawnArea:
-      return "despawn-area";
-    case OperatorOp::SetForceParam:
-      return "set-force";
-    case OperatorOp::MoveZone:
-      return "move-zone";
-  }
-  return "unknown";
-}
 
 std::optional<sim::GameMode> mode_from(const protocol::OperatorCommand& c) {
   if (!c.text.empty()) {
@@ -140,6 +115,10 @@ void Director::apply(const net::Command& command) {
                  [&](const net::PlayerLeft& c) { leave(c.session); },
                  [&](const net::PlayerInput& c) { players_.set_input(c.session, c.input); },
                  [&](const net::OperatorRequest& c) {
+                   // The cameras' command: the server answered it where the cameras are. It
+                   // comes here only because it is recorded with the others, and changes
+                   // nothing in the world.
+                   if (c.command.op == OperatorOp::RelearnBackground) return;
                    outbox_.results.emplace_back(c.session, operate(c.session, c.command));
                  },
                  [&](const net::TracksReceived&) {},  // the caller turned them into tracks
@@ -227,8 +206,8 @@ protocol::OperatorResult Director::operate(uint32_t session, const protocol::Ope
     r.ok = ok;
     r.message = std::move(message);
     // Every operator command is logged with its outcome: the show's audit trail.
-    spdlog::info("operator {} request {}: {} -> {}: {}", session, c.request_id, op_name(c.op),
-                 ok ? "done" : "refused", r.message);
+    spdlog::info("operator {} request {}: {} -> {}: {}", session, c.request_id,
+                 protocol::operator_op_name(c.op), ok ? "done" : "refused", r.message);
     return r;
   };
   const auto disc_ok = [&](Vec2 at, float radius) {
@@ -342,6 +321,8 @@ protocol::OperatorResult Director::operate(uint32_t session, const protocol::Ope
     }
     case OperatorOp::KickClient:
       return done(false, "kicking is the network layer's job");  // net::Server handles it
+    case OperatorOp::RelearnBackground:
+      return done(false, "relearning is the cameras' job");  // apply() never gets here
   }
   return done(false, "unknown operator command");
 }

@@ -2,6 +2,7 @@
 // sets from vision processes, Bye, and what a connection reports about itself (bad frames, a
 // full queue, its end).
 
+#include <algorithm>
 #include <string>
 #include <type_traits>
 #include <variant>
@@ -223,6 +224,12 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
 void Server::Impl::on_track_set(detail::Session& s, protocol::TrackSet tracks) {
   if (s.role != protocol::Role::Vision) return drop(Drop::NotVision);
   detail::AtomicCounters::add(counters.track_sets);
+  if (std::find(s.cameras.begin(), s.cameras.end(), tracks.camera) == s.cameras.end() &&
+      s.cameras.size() < kMaxCamerasPerVisionSession) {
+    s.cameras.push_back(tracks.camera);
+    const std::lock_guard lock(vision_mutex);
+    vision_cameras.push_back({s.id, tracks.camera});
+  }
   TracksReceived got{s.id, std::move(tracks), detail::unix_us_now()};
   const std::lock_guard lock(command_mutex);
   // The simulation wants the newest set of each camera; older ones it has not taken are

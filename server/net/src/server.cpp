@@ -342,6 +342,10 @@ void Server::Impl::remove_session(uint32_t id) {
     const std::lock_guard lock(command_mutex);
     pending_inputs.erase(id);
   }
+  if (!s.cameras.empty()) {
+    const std::lock_guard lock(vision_mutex);
+    std::erase_if(vision_cameras, [id](const VisionCamera& v) { return v.session == id; });
+  }
   sessions.erase(it);
 }
 
@@ -442,6 +446,20 @@ void Server::send_operator_result(uint32_t session, const protocol::OperatorResu
   asio::post(m.io, [&m, session, frame = detail::make_frame(result)] {
     const auto it = m.sessions.find(session);
     if (it == m.sessions.end()) return;
+    if (auto c = it->second->connection.lock()) c->send(frame);
+  });
+}
+
+std::vector<VisionCamera> Server::vision_cameras() const {
+  const std::lock_guard lock(impl_->vision_mutex);
+  return impl_->vision_cameras;
+}
+
+void Server::send_to_vision(uint32_t session, const protocol::OperatorCommand& command) {
+  Impl& m = *impl_;
+  asio::post(m.io, [&m, session, frame = detail::make_frame(command)] {
+    const auto it = m.sessions.find(session);
+    if (it == m.sessions.end() || it->second->role != protocol::Role::Vision) return;
     if (auto c = it->second->connection.lock()) c->send(frame);
   });
 }

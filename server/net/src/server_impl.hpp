@@ -172,6 +172,13 @@ struct Server::Impl final : detail::ConnectionOwner {
   std::unordered_map<uint32_t, protocol::ClientInput> pending_inputs;  // newest per session
   // Newest TrackSet per (session, camera) not yet taken, in arrival order of their first set.
   std::vector<TracksReceived> pending_tracks;
+  // Every vision session's Session::cameras, for the simulation thread (vision_cameras()).
+  mutable std::mutex vision_mutex;
+  std::vector<VisionCamera> vision_cameras;
 };
+
+// Camera names remembered per vision session: a vision process runs one camera, or a few; a
+// session naming ever new ones cannot grow the list without bound.
+inline constexpr size_t kMaxCamerasPerVisionSession = 16;
 
 }  // namespace throng::net

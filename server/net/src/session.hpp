@@ -9,6 +9,7 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <boost/asio/ip/udp.hpp>
 
@@ -73,6 +74,7 @@ struct Session {
   protocol::RttEstimator rtt;
   std::optional<protocol::Viewport> viewport;
   uint32_t leader = protocol::kNoAgent;
+  std::vector<std::string> cameras;  // vision: the camera names its TrackSets gave, in order
   Interest interest;
   TokenBucket bucket;
   // Recent coded bits per fresh agent of its own views (0: no sample yet).

@@ -148,6 +148,14 @@ struct TrackSender::Impl {
       pending.reset();
     } else if (const auto* b = std::get_if<protocol::Bye>(&m)) {
       fail("server " + where() + " said goodbye: " + b->text);
+    } else if (const auto* c = std::get_if<protocol::OperatorCommand>(&m)) {
+      // Before its Welcome the server has not taken our credentials: it commands nothing yet.
+      if (phase != Phase::Ready) return;
+      {
+        const std::lock_guard lock(mutex);
+        ++status.commands;
+      }
+      if (options.on_command) options.on_command(*c);
     }
     // Events and ServerStats are for viewers: a vision process has no use for them.
   }

@@ -110,8 +110,13 @@ enum class OperatorOp : uint8_t {
   DespawnArea = 7,    // remove the virtual agents in the disc (x, y, radius)
   SetForceParam = 8,  // text: parameter name as in the scene's "forces" section; value
   MoveZone = 9,       // text: zone name; (x, y): its new centre
+  // text: camera name (empty: every camera). The vision stage's, not the world's: the server
+  // answers it where the cameras are and forwards it to the vision processes that own them.
+  RelearnBackground = 10,
 };
-struct OperatorCommand {  // client (operator role) → server
+// Ops 0 … kOperatorOpCount − 1 decode; an op appended to the enum counts here too.
+inline constexpr uint8_t kOperatorOpCount = 11;
+struct OperatorCommand {  // operator → server; server → vision (RelearnBackground only)
   uint32_t request_id = 0;
   OperatorOp op = OperatorOp::Pause;
   int32_t arg = 0;

@@ -6,10 +6,11 @@
 // connection instead of UDP.
 //
 // Threading: the Server runs its own io_context on its own thread(s). The simulation thread
-// only calls publish(), publish_event(), record_tick(), assign_leader() and take_commands(),
-// none of which touches a socket or waits on one: they hand data over under a short mutex. A
-// client that stops reading fills its bounded TCP queue and is disconnected; UDP sends that
-// would block are dropped and counted. Nobody else slows down.
+// only calls publish(), publish_event(), record_tick(), assign_leader(), take_commands(),
+// vision_cameras() and send_to_vision(), none of which touches a socket or waits on one: they
+// hand data over under a short mutex. A client that stops reading fills its bounded TCP queue
+// and is disconnected; UDP sends that would block are dropped and counted. Nobody else slows
+// down.
 
 #include <array>
 #include <cstdint>
@@ -88,6 +89,14 @@ struct TracksReceived {
 using Command =
     std::variant<PlayerJoined, PlayerLeft, PlayerInput, OperatorRequest, TracksReceived>;
 
+// A camera that a vision session's TrackSets have named (SPEC.md §3.10), known for as long as
+// the session lasts: where an operator's RelearnBackground for that name goes.
+struct VisionCamera {
+  uint32_t session = 0;
+  std::string camera;
+  friend bool operator==(const VisionCamera&, const VisionCamera&) = default;
+};
+
 struct WebSocketUpgrade;  // throng/net/websocket.hpp
 
 // Why a WebSocket was refused or closed early (Counters::ws_refusals).
@@ -141,6 +150,11 @@ public:
   void publish_event(const protocol::Event& event);               // to every client
   void assign_leader(uint32_t session, uint32_t leader_wire_id);  // player's LeaderAssigned
   void send_operator_result(uint32_t session, const protocol::OperatorResult& result);
+  // The vision sessions' cameras, in the order they were first named. Any thread.
+  [[nodiscard]] std::vector<VisionCamera> vision_cameras() const;
+  // Forwards an operator's command to a vision session (RelearnBackground: SPEC.md §3.6); a
+  // session that is gone, or not a vision process, gets nothing. Any thread.
+  void send_to_vision(uint32_t session, const protocol::OperatorCommand& command);
   void record_tick(double tick_ms, bool late);  // feeds ServerStats
   // From any thread (the HTTP server's): the connection is answered and served on the
   // network thread. Refused (closed unanswered, counted) when the few WebSockets that have

@@ -6,8 +6,12 @@
 // the caller's time). A server that goes away is reconnected with backoff (0.25 s doubling to
 // 5 s); a server that refuses the credentials or the protocol version stops the sender for good
 // (status().fatal), since retrying cannot help.
+//
+// The server may forward an operator's command for the camera (RelearnBackground, SPEC.md
+// §3.6) over the same connection: it goes to on_command, and nothing is answered.
 
 #include <cstdint>
+#include <functional>
 #include <memory>
 #include <string>
 
@@ -24,6 +28,8 @@ struct TrackSenderOptions {
   double backoff_min_s = 0.25;         // first wait after a failed or lost connection
   double backoff_max_s = 5.0;
   double handshake_timeout_s = 5.0;  // connect + Welcome, per attempt
+  // Each OperatorCommand the server sends, on the sender's thread: it must not block.
+  std::function<void(const protocol::OperatorCommand&)> on_command;
 };
 
 struct TrackSenderStatus {
@@ -35,6 +41,7 @@ struct TrackSenderStatus {
   uint64_t welcomes = 0;         // handshakes completed
   uint64_t reconnects = 0;       // handshakes completed after a lost or failed connection
   uint64_t failed_attempts = 0;  // connection attempts that ended before or without a Welcome
+  uint64_t commands = 0;         // OperatorCommands received from the server
   std::string last_error;        // the latest failure, for people ("" when none yet)
 };
 

@@ -79,6 +79,9 @@ struct CameraDesc {
   std::string source;
   std::string camera_file;
   std::string vision_config;
+  // Unique within the scene and URL-safe (throng/scene/camera_name.hpp); the loader gives an
+  // unnamed camera "camera-<index>". Last, so that initialisers of the other three still fit.
+  std::string name;
 };
 
 struct SceneDesc {
