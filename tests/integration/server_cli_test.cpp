@@ -383,9 +383,21 @@ TEST_F(ServerCliTest, BadCameraExitsWith5AndSaysWhy) {
   ASSERT_TRUE(exited_with(bad_uri, 5));
   EXPECT_NE(bad_uri.output.find("nosuchscheme"), std::string::npos) << bad_uri.output;
 
+  // A camera without a camera file learns its size from the footage (and a missing one is
+  // retried): the server runs; a size model that could never be made is refused.
   const RunResult no_calibration = run({"--camera", "file:/nonexistent/video.mp4", "--no-net",
                                         "--ticks", "10", "--as-fast-as-possible"});
-  ASSERT_TRUE(exited_with(no_calibration, 5));
+  ASSERT_TRUE(exited_ok(no_calibration)) << no_calibration.output;
+  EXPECT_NE(no_calibration.output.find("learnt from the footage"), std::string::npos)
+      << no_calibration.output;
+  const fs::path bad_size =
+      write_file("vision_bad_size.json", R"({"size_model": {"default_tilt_deg": 95}})");
+  const RunResult bad_size_model =
+      run({"--camera", "file:/nonexistent/video.mp4", "--vision-config", bad_size.string(),
+           "--no-net", "--ticks", "10", "--as-fast-as-possible"});
+  ASSERT_TRUE(exited_with(bad_size_model, 5));
+  EXPECT_NE(bad_size_model.output.find("/size_model"), std::string::npos)
+      << bad_size_model.output;
 
   const fs::path broken = write_file("camera.json", R"({"image_size": [640, 480]})");
   const RunResult bad_file =
