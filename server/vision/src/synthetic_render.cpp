@@ -67,6 +67,12 @@ double line_cover(double d, double w, double px) {
   return clamp01((w * 0.5 - std::abs(d)) / px + 0.5);
 }
 
+// The pixel nearest to an image coordinate; one far outside the image (a point a tilted camera
+// sees at a grazing depth) stays far outside, without overflowing an int.
+int nearest_pixel(double v) {
+  return static_cast<int>(std::floor(std::clamp(v, -1e6, 1e6) + 0.5));
+}
+
 uint8_t to_u8(double v) {
   return static_cast<uint8_t>(v <= 0 ? 0 : (v >= 255 ? 255 : static_cast<int>(v + 0.5)));
 }
@@ -296,6 +302,14 @@ ShadowSprite make_shadow_sprite(const Camera& cam, const Light& light, const App
     float dx, dy, inv_len2, len;  // b - a, 1 / |b - a|^2, |b - a|
   };
   const auto seg = [&](cv::Point2d a, cv::Point2d b, double ra, double rb, double wa, double wb) {
+    // A tilted camera may look away from part of a long shadow: the part behind the image
+    // plane is cut off (the image of a point there is meaningless).
+    constexpr double kMinDepth = 0.3;
+    const double depth_a = cam.depth(a.x, a.y, 0), depth_b = cam.depth(b.x, b.y, 0);
+    if (depth_a < kMinDepth) a = b;
+    if (depth_b < kMinDepth && depth_a >= kMinDepth)
+      b = a + (b - a) * ((depth_a - kMinDepth) / (depth_a - depth_b));
+    if (cam.depth(a.x, a.y, 0) < kMinDepth) b = a = feet;
     const cv::Point2d ia = cam.project(a.x, a.y, 0), ib = cam.project(b.x, b.y, 0);
     Seg s{};
     s.ax = static_cast<float>(ia.x), s.ay = static_cast<float>(ia.y);
@@ -356,9 +370,14 @@ ShadowSprite make_shadow_sprite(const Camera& cam, const Light& light, const App
     ylo = std::min({ylo, s.ay - R, s.by - R}), yhi = std::max({yhi, s.ay + R, s.by + R});
     xlo = std::min({xlo, s.ax - R, s.bx - R}), xhi = std::max({xhi, s.ax + R, s.bx + R});
   }
+  if (cam.tilted()) {  // made where the person stands: only what can show in the image
+    xlo = std::max(xlo, -2.f), ylo = std::max(ylo, -2.f);
+    xhi = std::min(xhi, static_cast<float>(cam.width + 2));
+    yhi = std::min(yhi, static_cast<float>(cam.image_height + 2));
+    if (xhi < xlo || yhi < ylo) return {};
+  }
   // The sprite: alpha on whole pixels around the feet's pixel (u0, v0 rounded).
-  const auto fu = static_cast<int>(std::floor(pcx + 0.5f)),
-             fv = static_cast<int>(std::floor(pcy + 0.5f));
+  const int fu = nearest_pixel(pcx), fv = nearest_pixel(pcy);
   const int sx0 = static_cast<int>(std::floor(xlo)), sy0 = static_cast<int>(std::floor(ylo));
   const int sx1 = static_cast<int>(std::ceil(xhi)), sy1 = static_cast<int>(std::ceil(yhi));
   ShadowSprite sprite;
@@ -412,8 +431,8 @@ void draw_shadow(const Camera& cam, const ShadowSprite& sprite, cv::Point2d feet
                  const cv::Mat& floor, cv::Mat& bgr) {
   if (strength <= 0 || sprite.alpha.empty()) return;
   const cv::Point2d fp = cam.project(feet.x, feet.y, 0);
-  const int ox = static_cast<int>(std::floor(fp.x + 0.5)) + sprite.offset.x;
-  const int oy = static_cast<int>(std::floor(fp.y + 0.5)) + sprite.offset.y;
+  const int ox = nearest_pixel(fp.x) + sprite.offset.x;
+  const int oy = nearest_pixel(fp.y) + sprite.offset.y;
   const int sq = static_cast<int>(strength * 256 + 0.5);
   for (int r = 0; r < sprite.alpha.rows; ++r) {
     const int v = oy + r;
@@ -599,7 +618,12 @@ cv::Vec3f texture(const Ellipsoid& e, const double* y) {
 // (u, v), and hits where |o + t d| = 1. The closest approach of the ray to the centre, dmin, gives
 // the anti-aliased edge (coverage from the distance to the silhouette, in pixels).
 void draw_ellipsoid(const Camera& cam, const Light& light, const Ellipsoid& e, Canvas& canvas) {
-  const cv::Vec4d box = ellipsoid_image_box(cam, e);
+  cv::Vec4d box = ellipsoid_image_box(cam, e);
+  // Far outside the image (a tilted camera's corner behind it) is as good as its border, and
+  // keeps the casts to int defined.
+  for (int k = 0; k < 4; ++k)
+    box[k] =
+        std::clamp(box[k], -4.0, static_cast<double>((k % 2 ? cam.image_height : cam.width) + 4));
   const int ux0 = std::max(0, static_cast<int>(std::floor(box[0])) - 1);
   const int uy0 = std::max(0, static_cast<int>(std::floor(box[1])) - 1);
   const int ux1 = std::min(cam.width - 1, static_cast<int>(std::ceil(box[2])) + 1);
