@@ -62,10 +62,13 @@ struct Residual {
   bool valid = false;
 };
 
-Residual residual(const Camera& cam, const PersonObservation& o, const SizeFitParams& p) {
+Residual residual(const Camera& cam, const PersonObservation& o, const SizeFitParams& p,
+                  bool with_angle = false) {
   Residual best;
-  const double length =
-      std::max(4.0, std::hypot(double{o.end_a.x - o.end_b.x}, double{o.end_a.y - o.end_b.y}));
+  // sqrt, not hypot: these are pixels and metres, nowhere near overflow, and this runs for
+  // every camera the fit tries.
+  const double lx = double{o.end_a.x} - o.end_b.x, ly = double{o.end_a.y} - o.end_b.y;
+  const double length = std::max(4.0, std::sqrt(lx * lx + ly * ly));
   for (int flip = 0; flip < 2; ++flip) {
     const cv::Point2d feet = flip ? o.end_b : o.end_a;
     const cv::Point2d head = flip ? o.end_a : o.end_b;
@@ -74,25 +77,27 @@ Residual residual(const Camera& cam, const PersonObservation& o, const SizeFitPa
     if (!cam.pixel_to_floor(feet, &x, &y)) continue;
     // A region's ends are not the person's axis: its near end is the near side of the feet,
     // its far end the far side of the head, both along the line from the camera's nadir.
-    const double r = std::hypot(x, y);
+    const double r = std::sqrt(x * x + y * y);
     const double ox = r > 1e-6 ? x / r : 0, oy = r > 1e-6 ? y / r : 0;
     x += ox * p.feet_offset_m;
     y += oy * p.feet_offset_m;
-    cv::Point2d cam_feet;
-    if (!cam.project(x, y, 0, &cam_feet)) continue;
     if (!cam.project(x + ox * p.head_radius_m, y + oy * p.head_radius_m, p.person_height_m,
                      &predicted))
       continue;
-    const double miss = std::hypot(predicted.x - head.x, predicted.y - head.y) / length;
+    const double mx = predicted.x - head.x, my = predicted.y - head.y;
+    const double miss = std::sqrt(mx * mx + my * my) / length;
     if (miss < best.head) {
       best.head = miss;
       const cv::Vec3d s = cam.to_camera(x, y, p.shoulder_height_m);
       const double w = cam.f * p.shoulder_width_m / s[2];
       best.width = std::abs(o.width_px - w) / std::max(w, 1.0);
-      const cv::Point2d seen = head - feet, want = predicted - cam_feet;
-      const double n = cv::norm(seen) * cv::norm(want);
-      best.angle_deg =
-          n > 1e-9 ? std::acos(std::clamp(seen.dot(want) / n, -1.0, 1.0)) / kDeg : 90.0;
+      cv::Point2d axis_feet;  // where the person stands, on the image
+      if (with_angle && cam.project(x, y, 0, &axis_feet)) {
+        const cv::Point2d seen = head - feet, want = predicted - axis_feet;
+        const double n = cv::norm(seen) * cv::norm(want);
+        best.angle_deg =
+            n > 1e-9 ? std::acos(std::clamp(seen.dot(want) / n, -1.0, 1.0)) / kDeg : 90.0;
+      }
       best.valid = true;
     }
   }
@@ -242,7 +247,8 @@ Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, 
     inliers += r.valid && r.head <= p.inlier_fraction;
   }
   std::vector<double> angles;
-  for (const PersonObservation& o : observations) angles.push_back(residual(cam, o, p).angle_deg);
+  for (const PersonObservation& o : observations)
+    angles.push_back(residual(cam, o, p, true).angle_deg);
   std::nth_element(angles.begin(), angles.begin() + n / 2, angles.end());
   std::nth_element(errors.begin(), errors.begin() + n / 2, errors.end());
   SizeFit fit;

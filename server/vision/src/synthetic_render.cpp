@@ -130,10 +130,12 @@ cv::Mat render_floor(const Camera& cam, uint64_t seed, bool zebra) {
        {{90, 110, 140}, {75, 95, 120}},
        {{100, 100, 110}, {85, 85, 95}}},
   };
-  const Palette pal = palettes[style][rng.below(3)];
-  const double tile = style == 0   ? rng.uniform(0.4, 0.6)
-                      : style == 1 ? rng.uniform(0.6, 0.9)
-                      : style == 2 ? rng.uniform(2.5, 4)
+  // The random draws of the four styles are made for a zebra floor too, so that the options
+  // after the floor's draw the same numbers whichever floor it is.
+  const Palette pal = palettes[drawn][rng.below(3)];
+  const double tile = drawn == 0   ? rng.uniform(0.4, 0.6)
+                      : drawn == 1 ? rng.uniform(0.6, 0.9)
+                      : drawn == 2 ? rng.uniform(2.5, 4)
                                    : 0.2;
   const double grout = style == 2 ? 0.015 : 0.012;
 
