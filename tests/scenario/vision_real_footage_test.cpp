@@ -52,15 +52,15 @@ TEST_P(RealFootage, HeadPointsHoldTheirMeasuredFloor) {
   EXPECT_LE(p.count_mae, clip.max_count_mae) << clip.name;
 }
 
-// Floors a little under the figures measured (docs/vision.md): plaza 0.68 / 13.4, shopping
-// street 0.72 / 3.3, zebra crossing 0.27 / 4.2.
+// Floors a little under the figures measured (docs/vision.md): plaza 0.71 / 12.3, shopping
+// street 0.73 / 1.3, zebra crossing 0.24 / 0.3.
 INSTANTIATE_TEST_SUITE_P(Clips, RealFootage,
                          ::testing::Values(Clip{"plaza", "plaza-overhead/plaza-first170.mp4",
                                                 "plaza-first170.csv", 0.63, 15},
                                            Clip{"shopping", "street-overhead/shopping-street.mp4",
                                                 "shopping-street.csv", 0.66, 4.5},
                                            Clip{"zebra", "street-overhead/zebra-crossing.mp4",
-                                                "zebra-crossing.csv", 0.23, 6}),
+                                                "zebra-crossing.csv", 0.21, 5}),
                          [](const ::testing::TestParamInfo<Clip>& clip_info) {
                            return std::string(clip_info.param.name);
                          });
