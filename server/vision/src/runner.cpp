@@ -175,6 +175,17 @@ void VisionRunner::run() {
   }
 }
 
+// The pipeline for the first frame's size: without a camera file, on the default camera made
+// for that size.
+Result<Pipeline> VisionRunner::make_pipeline(cv::Size size) {
+  if (learn_size_) {
+    auto calib = default_camera(options_.config.size_model, size);
+    if (!calib) return calib.error();
+    calibration_ = std::move(*calib);
+  }
+  return Pipeline::create(calibration_, options_.config, size);
+}
+
 void VisionRunner::run_loop() {
   Clock::time_point window_start = Clock::now();
   uint64_t window_frames = 0;
@@ -204,18 +215,7 @@ void VisionRunner::run_loop() {
       continue;
     }
     if (!pipeline_) {
-      if (learn_size_) {
-        auto calib = default_camera(options_.config.size_model, frame->image.size());
-        if (!calib) {
-          spdlog::error("vision: {}; vision stops, the simulation goes on", calib.error().message);
-          std::lock_guard lock(mutex_);
-          stats_.last_error = calib.error().message;
-          stats_.finished = true;
-          break;
-        }
-        calibration_ = std::move(*calib);
-      }
-      auto created = Pipeline::create(calibration_, options_.config, frame->image.size());
+      Result<Pipeline> created = make_pipeline(frame->image.size());
       if (!created) {
         spdlog::error("vision: {}; vision stops, the simulation goes on", created.error().message);
         std::lock_guard lock(mutex_);

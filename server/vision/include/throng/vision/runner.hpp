@@ -84,6 +84,7 @@ private:
   void run();
   void run_loop();
   bool ensure_source();
+  Result<Pipeline> make_pipeline(cv::Size size);
 
   RunnerOptions options_;
   Calibration calibration_;
