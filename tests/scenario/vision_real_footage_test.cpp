@@ -52,11 +52,11 @@ TEST_P(RealFootage, HeadPointsHoldTheirMeasuredFloor) {
   EXPECT_LE(p.count_mae, clip.max_count_mae) << clip.name;
 }
 
-// Floors a little under the figures measured (docs/vision.md): plaza 0.71 / 12.3, shopping
+// Floors a little under the figures measured (docs/vision.md): plaza 0.72 / 9.7, shopping
 // street 0.73 / 1.3, zebra crossing 0.24 / 0.3.
 INSTANTIATE_TEST_SUITE_P(Clips, RealFootage,
                          ::testing::Values(Clip{"plaza", "plaza-overhead/plaza-first170.mp4",
-                                                "plaza-first170.csv", 0.63, 15},
+                                                "plaza-first170.csv", 0.66, 12},
                                            Clip{"shopping", "street-overhead/shopping-street.mp4",
                                                 "shopping-street.csv", 0.66, 4.5},
                                            Clip{"zebra", "street-overhead/zebra-crossing.mp4",

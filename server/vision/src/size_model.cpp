@@ -306,6 +306,8 @@ void collect_person_observations(const cv::Mat& clean_mask, std::vector<PersonOb
     const double disc = std::sqrt(std::max(0.0, 0.25 * (sxx - syy) * (sxx - syy) + sxy * sxy));
     const double l1 = tr + disc, l2 = std::max(1e-6, tr - disc);
     if (l1 < params.min_elongation * params.min_elongation * l2) continue;
+    // Thinner than a person seen from any side: a shadow's edge, a railing, a painted line.
+    if (l1 > params.max_elongation * params.max_elongation * l2) continue;
     const double angle = 0.5 * std::atan2(2 * sxy, sxx - syy);
     const cv::Point2d axis(std::cos(angle), std::sin(angle));
     const cv::Point2d c(box.x + m.m10 / m.m00, box.y + m.m01 / m.m00);

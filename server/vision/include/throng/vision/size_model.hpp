@@ -102,11 +102,13 @@ Result<Calibration> upright_camera(double focal_px, double tilt_deg, double heig
 
 // Elongated regions of a cleaned foreground mask (0/255) that look like one upright person:
 // area within [min_area_px, max_area_fraction of the image], main axis at least `min_elongation`
+// and at most `max_elongation`
 // times the cross axis, not touching the image border. Appended to `out`.
 struct ObservationParams {
   int min_area_px = 120;
   double max_area_fraction = 0.02;
   double min_elongation = 1.8;
+  double max_elongation = 5.5;
   int border_px = 2;
 };
 void collect_person_observations(const cv::Mat& clean_mask, std::vector<PersonObservation>& out,
