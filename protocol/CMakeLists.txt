@@ -5,6 +5,7 @@ add_library(throng_protocol
   src/expected.cpp
   src/crypto.cpp
   src/sequence.cpp
+  src/camera_name.cpp
   src/control.cpp
   src/operator_names.cpp
   src/packet.cpp

@@ -60,6 +60,9 @@ struct Options {
   double timeout_s = 5.0;
   std::string log_level = "warn";
   OperatorCommand command;
+  // Wire and session ids are u32 (session ids random over all of them), carried in the i32
+  // arg as the server reads it back: parsed as i32, every id from 2^31 on would be refused.
+  uint32_t id = 0;
 };
 
 // Each op is a subcommand named as the server logs it (operator_op_name), with the fields it
@@ -67,7 +70,11 @@ struct Options {
 CLI::App* add_op(CLI::App& app, Options& o, OperatorOp op, const std::string& what) {
   const std::string name(throng::protocol::operator_op_name(op));
   CLI::App* sub = app.add_subcommand(name, what);
-  sub->callback([&o, op] { o.command.op = op; });
+  sub->callback([&o, op] {
+    o.command.op = op;
+    if (op == OperatorOp::DespawnAgent || op == OperatorOp::KickClient)
+      o.command.arg = static_cast<int32_t>(o.id);
+  });
   return sub;
 }
 
@@ -87,16 +94,14 @@ void add_ops(CLI::App& app, Options& o) {
   spawn->add_option("X", c.x, "Centre, m")->required();
   spawn->add_option("Y", c.y, "Centre, m")->required();
   spawn->add_option("RADIUS", c.radius, "m (default: about 2 agents per m²)");
-  add_op(app, o, OperatorOp::DespawnAgent, "Remove one virtual agent")
-      ->add_option("WIRE_ID", c.arg, "Its id on the wire")
-      ->required();
+  CLI::App* despawn = add_op(app, o, OperatorOp::DespawnAgent, "Remove one virtual agent");
+  despawn->add_option("WIRE_ID", o.id, "Its id on the wire")->required();
   CLI::App* area = add_op(app, o, OperatorOp::DespawnArea, "Remove the virtual agents in a disc");
   area->add_option("X", c.x, "Centre, m")->required();
   area->add_option("Y", c.y, "Centre, m")->required();
   area->add_option("RADIUS", c.radius, "m")->required();
-  add_op(app, o, OperatorOp::KickClient, "Disconnect a client")
-      ->add_option("SESSION", c.arg, "Its session id")
-      ->required();
+  CLI::App* kick = add_op(app, o, OperatorOp::KickClient, "Disconnect a client");
+  kick->add_option("SESSION", o.id, "Its session id")->required();
   CLI::App* force = add_op(app, o, OperatorOp::SetForceParam, "Set a force parameter live");
   force->add_option("NAME", c.text, "As in the scene's \"forces\" section")->required();
   force->add_option("VALUE", c.value, "Its new value")->required();

@@ -14,8 +14,8 @@
 // processes), hands them to the director (server/game: fusion, teams, game rules, the world's
 // step unless an operator paused it), records them (--record), and on snapshot ticks hands the
 // network one quantized view of the world. An operator's command for the cameras
-// (relearn-background) is answered here: the director owns no camera. Nothing here waits on a
-// socket or a camera.
+// (relearn-background) is answered before the tick (camera_commands.hpp): the director owns no
+// camera. Nothing here waits on a socket or a camera.
 //
 // --replay FILE runs a recording instead: the same inputs, tick by tick, with no network and
 // no camera, checking the world's state hash after every tick (docs/game.md).
@@ -496,24 +496,7 @@ RunTotals run_loop(Director& director, const Options& options, const Attachments
     const Clock::time_point tick_start = Clock::now();
     const double now_s = seconds_between(start, tick_start);
     commands.clear();
-    if (a.net) {
-      for (auto& c : a.net->server->take_commands()) {
-        if (auto* tracks = std::get_if<throng::net::TracksReceived>(&c)) {
-          // Taken within a tick of its arrival: now is its arrival time to a tick.
-          if (a.remote) {
-            a.remote->receive(tracks->session, tracks->tracks, tracks->received_unix_us, now_s);
-          }
-          continue;
-        }
-        if (const auto* op = std::get_if<throng::net::OperatorRequest>(&c)) {
-          // A cameras' command is answered here, where the cameras are; it goes on to the
-          // director all the same, so that the recording keeps every operator's command.
-          if (auto result = throng::app::camera_command(*op, a.vision, a.net->server.get()))
-            a.net->server->send_operator_result(op->session, *result);
-        }
-        commands.push_back(std::move(c));
-      }
-    }
+    if (a.net) throng::app::take_commands(*a.net->server, a.vision, a.remote, now_s, commands);
     throng::fusion::TickTracks tracks;
     if (a.vision) a.vision->collect(tracks);
     if (a.remote) a.remote->collect(tracks, now_s);

@@ -13,8 +13,9 @@
 //
 // Exit codes: 0 done (--seconds, SIGINT/SIGTERM, or a finite source ended), 2 a bad --server
 // address, 4 the server refused the credentials or the protocol version, 5 a camera that can
-// never work (malformed source URI, missing or broken camera file or vision config), 1
-// unexpected exception; bad command lines exit with CLI11's codes. Logs go to stderr.
+// never work (malformed source URI, missing or broken camera file or vision config, a
+// --camera-name that breaks the rule), 1 unexpected exception; bad command lines exit with
+// CLI11's codes. Logs go to stderr.
 
 #include <algorithm>
 #include <chrono>
@@ -174,6 +175,13 @@ int run(const Options& options) {
     spdlog::critical("--server '{}': expected HOST:PORT (port 1..65535)", options.server);
     return kExitBadServer;
   }
+  // Checked here, not by the command line parser: a service restarts on CLI11's codes, and a
+  // bad name in its settings is cured by no restart. Empty (an unset setting): made from the URI.
+  if (!options.camera_name.empty() && !throng::scene::is_camera_name(options.camera_name)) {
+    spdlog::critical("--camera-name '{}': must be {}", options.camera_name,
+                     throng::scene::kCameraNameRule);
+    return kExitVisionError;
+  }
 
   throng::vision::RunnerOptions ro;
   ro.source = options.camera;
@@ -302,14 +310,7 @@ int main(int argc, char** argv) {
       ->required();
   app.add_option("--camera-name", options.camera_name,
                  "The camera's name on the server, for operators (relearn-background NAME); "
-                 "default: made from the --camera URI")
-      ->check(CLI::Validator(
-          [](const std::string& name) {
-            return throng::scene::is_camera_name(name)
-                       ? std::string()
-                       : "must be " + std::string(throng::scene::kCameraNameRule);
-          },
-          "NAME"));
+                 "empty or left out: made from the --camera URI");
   app.add_option("--camera-file", options.camera_file,
                  "Camera file (image -> floor calibration); needed unless the source is synthetic");
   app.add_option("--vision-config", options.vision_config, "Vision configuration JSON");

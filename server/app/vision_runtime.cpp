@@ -15,21 +15,24 @@ void add_vision_options(CLI::App& app, VisionOptions& options) {
   app.add_flag(
       "--no-vision", [&options](int64_t) { options.enabled = false; },
       "Do not run the scene's cameras");
-  app.add_option("--camera", options.camera,
-                 "Camera source URI (v4l2:, file:, images:, synthetic:), replacing the scene's; "
-                 "'none' runs without a camera");
+  CLI::Option* camera = app.add_option(
+      "--camera", options.camera,
+      "Camera source URI (v4l2:, file:, images:, synthetic:), replacing the scene's; "
+      "'none' runs without a camera");
   app.add_option("--camera-file", options.camera_file,
                  "Camera file (image -> floor calibration) for --camera");
   app.add_option("--vision-config", options.config, "Vision configuration JSON for --camera");
+  // Only with --camera: the scene's cameras have names of their own (cameras[].name).
   app.add_option("--camera-name", options.camera_name,
-                 "Name of --camera for operators (relearn-background), logs and metrics")
+                 "Name of --camera for operators (relearn-background), logs and metrics "
+                 "(default: camera-0)")
       ->check(CLI::Validator(
           [](const std::string& name) {
             return scene::is_camera_name(name) ? std::string()
                                                : "must be " + std::string(scene::kCameraNameRule);
           },
           "NAME"))
-      ->capture_default_str();
+      ->needs(camera);
 }
 
 sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc& scene,
@@ -42,9 +45,26 @@ sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc&
   }
   if (cameras.empty()) return std::unique_ptr<VisionLink>();
 
-  auto link = std::make_unique<VisionLink>();
+  // Before any camera starts: a SceneDesc built in code may leave names out or repeat one, and
+  // operators, metrics and fusion tell the cameras apart by name.
   for (size_t k = 0; k < cameras.size(); ++k) {
-    const sim::CameraDesc& desc = cameras[k];
+    sim::CameraDesc& desc = cameras[k];
+    if (desc.name.empty()) desc.name = scene::default_camera_name(k);
+    if (!scene::is_camera_name(desc.name)) {
+      return sim::Status::error(sim::ErrorCode::InvalidArgument,
+                                "camera " + desc.source + ": its name \"" + desc.name +
+                                    "\" must be " + std::string(scene::kCameraNameRule));
+    }
+    for (size_t other = 0; other < k; ++other) {
+      if (cameras[other].name != desc.name) continue;
+      return sim::Status::error(sim::ErrorCode::InvalidArgument,
+                                "cameras " + std::to_string(other) + " and " + std::to_string(k) +
+                                    " are both named " + desc.name);
+    }
+  }
+
+  auto link = std::make_unique<VisionLink>();
+  for (const sim::CameraDesc& desc : cameras) {
     vision::RunnerOptions ro;
     ro.source = desc.source;
     if (!desc.camera_file.empty()) ro.camera_file = desc.camera_file;
@@ -65,8 +85,8 @@ sim::Result<std::unique_ptr<VisionLink>> VisionLink::start(const sim::SceneDesc&
                                 "camera " + desc.source + ": " + runner.error().message);
     }
     spdlog::info("vision: camera {} ({}) running", desc.name, desc.source);
-    // Fusion's name for it too: the scene keeps names unique, and a remote camera's carries a
-    // ':' (RemoteTracks), which no camera name has.
+    // Fusion's name for it too: unique (checked above), and a remote camera's carries a ':'
+    // (RemoteTracks), which no camera name has.
     Camera cam;
     cam.name = desc.name;
     cam.runner = std::move(*runner);
@@ -130,13 +150,14 @@ bool VisionLink::relearn_background(std::string_view name) {
   return found;
 }
 
-void RemoteTracks::receive(uint32_t session, const protocol::TrackSet& set,
+bool RemoteTracks::receive(uint32_t session, const protocol::TrackSet& set,
                            uint64_t received_unix_us, double now_s) {
   ++received_;
   const std::string name = fmt::format("remote:{}:{}", session, set.camera);
-  if (!sets_.contains(name) && sets_.size() >= kMaxRemoteCameras) {
+  const bool first = !sets_.contains(name);
+  if (first && sets_.size() >= kMaxRemoteCameras) {
     ++refused_;
-    return;
+    return false;
   }
   Entry& e = sets_[name];
   e.set.camera = name;
@@ -150,7 +171,7 @@ void RemoteTracks::receive(uint32_t session, const protocol::TrackSet& set,
       (static_cast<double>(received_unix_us) - static_cast<double>(set.capture_unix_us)) * 1e-6;
   if (!std::isfinite(lag)) {
     e.delay_s = 0;
-    return;
+    return first;
   }
   if (!e.has_lag) {
     e.lag_min_s = lag;
@@ -162,6 +183,7 @@ void RemoteTracks::receive(uint32_t session, const protocol::TrackSet& set,
   }
   e.lag_at_s = now_s;
   e.delay_s = std::clamp(lag - e.lag_min_s, 0.0, kMaxRemoteDelayS);
+  return first;
 }
 
 void RemoteTracks::collect(fusion::TickTracks& out, double now_s) {

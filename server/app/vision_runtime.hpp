@@ -34,7 +34,7 @@ struct VisionOptions {
   std::string camera;       // --camera URI: replaces the scene's cameras ("none": no camera)
   std::string camera_file;  // --camera-file FILE (with --camera)
   std::string config;       // --vision-config FILE (with --camera; the scene names its own)
-  std::string camera_name = "camera-0";  // --camera-name NAME (with --camera)
+  std::string camera_name;  // --camera-name NAME (with --camera; empty: camera-0)
 };
 
 void add_vision_options(CLI::App& app, VisionOptions& options);
@@ -80,8 +80,9 @@ public:
   static constexpr double kForgetAfterS = 60.0;  // past fusion's ghost timeout
   static constexpr size_t kMaxRemoteCameras = 64;
 
-  // `now_s`: the server's steady clock, in seconds (any origin, the same as collect's).
-  void receive(uint32_t session, const protocol::TrackSet& set, uint64_t received_unix_us,
+  // `now_s`: the server's steady clock, in seconds (any origin, the same as collect's). True
+  // for the first set of a camera fusion did not have (a new session, or one long silent).
+  bool receive(uint32_t session, const protocol::TrackSet& set, uint64_t received_unix_us,
                double now_s);
   // Appends each remote camera's newest set, aged to `now_s`.
   void collect(fusion::TickTracks& out, double now_s);

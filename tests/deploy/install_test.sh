@@ -94,6 +94,45 @@ grep -q "head model $prefix/share/throng/" "$tmp/server.log" ||
 grep -q "http listening on 127.0.0.1:" "$tmp/server.log" || fail "no HTTP endpoint"
 grep -q "summary: ticks" "$tmp/server.log" || fail "the server did not run to its end"
 
+# throng-vision as its unit starts it, from the shipped vision.env and from one kept from
+# before camera names (a conffile stays as the host edited it: a Hello name with a space, no
+# THRONG_VISION_CAMERA_NAME). Both run (the camera named from its URI, no server to reach); a
+# camera name that breaks the rule exits with a code the unit does not restart on.
+vision_as_unit() {  # ENV_FILE LOG [VAR=value ...]: the exit status
+  local env_file="$1" log="$2"
+  shift 2
+  (
+    # KEY=value lines as systemd reads them: the rest of the line is the value, spaces and all.
+    while IFS= read -r line; do export "${line?}"; done < <(grep -E '^[A-Z_]+=' "$env_file")
+    THRONG_VISION_SERVER=127.0.0.1:9 THRONG_VISION_CAMERA=synthetic:people=1 THRONG_VISION_CAMERA_FILE=
+    THRONG_VISION_ARGS="--seconds 1"
+    for kv in "$@"; do export "${kv?}"; done
+    exec_start="$(sed -n 's/^ExecStart=//p' "$units/throng-vision.service")"
+    cmd="$(printf '%s' "$exec_start" | sed -E 's/\$\{([A-Z_]+)\}/"${\1}"/g')"
+    cd "$tmp/cwd"
+    set +u  # systemd expands an unset ${VAR} to an empty argument
+    eval "env -u THRONG_CONTENT_DIR $cmd" >"$log" 2>&1
+  )
+}
+vision_as_unit "$prefix/etc/throng/vision.env" "$tmp/vision.log" ||
+  { cat "$tmp/vision.log"; fail "the installed throng-vision, started as the unit starts it, failed"; }
+grep -q "vision: camera synthetic-people-1 (synthetic:people=1) running" "$tmp/vision.log" ||
+  { cat "$tmp/vision.log"; fail "throng-vision did not name its camera from the URI"; }
+grep -v '^THRONG_VISION_CAMERA_NAME=' "$prefix/etc/throng/vision.env" |
+  sed 's/^THRONG_VISION_NAME=.*/THRONG_VISION_NAME=north gate/' >"$tmp/old-vision.env"
+vision_as_unit "$tmp/old-vision.env" "$tmp/old-vision.log" ||
+  { cat "$tmp/old-vision.log"; fail "throng-vision fails with a vision.env from before camera names"; }
+status=0
+vision_as_unit "$prefix/etc/throng/vision.env" "$tmp/bad-name.log" \
+  "THRONG_VISION_CAMERA_NAME=north gate" || status=$?
+prevent="$(sed -n 's/^RestartPreventExitStatus=//p' "$units/throng-vision.service")"
+case " $prevent " in
+  *" $status "*) ;;
+  *) cat "$tmp/bad-name.log"; fail "a bad camera name exits $status, which the unit restarts on ($prevent)" ;;
+esac
+grep -q -- "--camera-name 'north gate': must be" "$tmp/bad-name.log" ||
+  { cat "$tmp/bad-name.log"; fail "the bad camera name is not reported"; }
+
 # THRONG_CONTENT_DIR first: a copy of the content, one scene renamed inside.
 cp -r "$prefix/share/throng" "$tmp/content"
 sed -i 's/"name": *"hall"/"name": "custom hall"/' "$tmp/content/scenes/hall.json"

@@ -7,8 +7,11 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <functional>
+#include <memory>
 #include <mutex>
+#include <string>
 #include <vector>
 
 #include "net_server_raw_client.hpp"
@@ -157,6 +160,64 @@ TEST(NetVisionTest, VisionSessionsCamerasAreKnownAndCommandsReachThem) {
   a.tcp.send(protocol::Bye{});
   ASSERT_TRUE(wait_until([&] { return server->vision_cameras().size() == 1; }));
   EXPECT_EQ(server->vision_cameras()[0], (net::VisionCamera{b.session(), "stage"}));
+}
+
+// Only camera names are remembered: a name that breaks the rule (an older throng-vision sends
+// its URI) is counted BadValue once per session and name, while its tracks still arrive; and
+// neither one session nor many can grow the list past the caps.
+TEST(NetVisionTest, OnlyCameraNamesAreRememberedAndTheirNumberIsBounded) {
+  auto server = start_server(vision_config());
+  ASSERT_TRUE(server);
+  RawClient old(server->port(), quant());
+  ASSERT_TRUE(old.hello(Role::Vision, kSecret).welcome);
+  for (uint32_t seq = 1; seq <= 3; ++seq)
+    ASSERT_TRUE(old.tcp.send(sample_tracks(seq, "v4l2:/dev/video0")));
+  ASSERT_TRUE(old.tcp.send(sample_tracks(1, "north gate")));
+  ASSERT_TRUE(old.tcp.send(sample_tracks(1, "gate")));
+  // A set counted is one whose name the server has considered (same thread, in that order).
+  const auto counted = [&](uint64_t sets) {
+    return wait_until([&] { return server->counters().track_sets == sets; });
+  };
+  ASSERT_TRUE(counted(5));
+  EXPECT_EQ(server->vision_cameras(), (std::vector<net::VisionCamera>{{old.session(), "gate"}}));
+  EXPECT_EQ(drops(server->counters(), Drop::BadValue), 2u);  // one each, not one a set
+  EXPECT_EQ(take_tracks(*server, 3).size(), 3u);  // the newest of each camera: all delivered
+
+  // One session: at most kMaxCamerasPerVisionSession names.
+  for (size_t k = 0; k < net::kMaxCamerasPerVisionSession + 4; ++k)
+    ASSERT_TRUE(old.tcp.send(sample_tracks(2, "cam-" + std::to_string(k))));
+  ASSERT_TRUE(counted(5 + net::kMaxCamerasPerVisionSession + 4));
+  EXPECT_EQ(server->vision_cameras().size(), net::kMaxCamerasPerVisionSession);
+
+  // Many sessions: at most kMaxVisionCameras in all; a session's camera that did not fit gets
+  // in once another session's cameras are gone.
+  std::vector<std::unique_ptr<RawClient>> more;
+  uint64_t sets = server->counters().track_sets;
+  while (more.size() * net::kMaxCamerasPerVisionSession < net::kMaxVisionCameras) {
+    more.push_back(std::make_unique<RawClient>(server->port(), quant()));
+    ASSERT_TRUE(more.back()->hello(Role::Vision, kSecret).welcome);
+    for (size_t k = 0; k < net::kMaxCamerasPerVisionSession; ++k) {
+      ASSERT_TRUE(more.back()->tcp.send(sample_tracks(1, "m" + std::to_string(k))));
+      ++sets;
+    }
+    ASSERT_TRUE(counted(sets));  // session by session: the last one is the one cut
+  }
+  EXPECT_EQ(server->vision_cameras().size(), net::kMaxVisionCameras);
+  const auto named = [&](uint32_t session, const std::string& camera) {
+    const auto all = server->vision_cameras();
+    return std::find(all.begin(), all.end(), net::VisionCamera{session, camera}) != all.end();
+  };
+  const uint32_t last = more.back()->session();
+  EXPECT_FALSE(named(last, "m" + std::to_string(net::kMaxCamerasPerVisionSession - 1)));
+  old.tcp.send(protocol::Bye{});
+  ASSERT_TRUE(wait_until([&] {
+    return server->vision_cameras().size() ==
+           net::kMaxVisionCameras - net::kMaxCamerasPerVisionSession;
+  }));
+  ASSERT_TRUE(more.back()->tcp.send(
+      sample_tracks(2, "m" + std::to_string(net::kMaxCamerasPerVisionSession - 1))));
+  EXPECT_TRUE(wait_until(
+      [&] { return named(last, "m" + std::to_string(net::kMaxCamerasPerVisionSession - 1)); }));
 }
 
 TEST(NetVisionTest, WrongOrMissingVisionSecretIsRefused) {

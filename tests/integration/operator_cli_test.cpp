@@ -105,7 +105,9 @@ TEST_F(OperatorCliTest, ARemoteCameraRelearnsWhenAnOperatorNamesIt) {
   const ChildResult done = operate({"relearn-background", "entrance"});
   ASSERT_TRUE(done.exited) << done.output;
   EXPECT_EQ(done.exit_code, 0) << done.output;
-  EXPECT_TRUE(has_line(done.output, "relearning background of camera entrance")) << done.output;
+  EXPECT_TRUE(
+      has_line(done.output, "relearning background of camera entrance (1 vision process told)"))
+      << done.output;
   // The vision process got it and its runner restarted the training (its status line says so).
   EXPECT_TRUE(vision_->wait_for_output("background relearnt 1x", Clock::now() + kStart)) << logs();
   EXPECT_TRUE(server_->wait_for_output("relearn-background -> done", Clock::now() + 5s)) << logs();
@@ -133,6 +135,17 @@ TEST_F(OperatorCliTest, ExitCodesSayDoneRefusedOrNotAdmitted) {
   const ChildResult none = operate({"relearn-background"});
   EXPECT_TRUE(none.exited && none.exit_code == 1) << none.output;
   EXPECT_TRUE(has_line(none.output, "no cameras to relearn")) << none.output;
+  // Ids are u32 on the wire: one from 2^31 on is sent as it is, and the server's refusal names
+  // the very id (there is no such session or agent).
+  const ChildResult kick = operate({"kick", "4294967295"});
+  EXPECT_TRUE(kick.exited && kick.exit_code == 1) << kick.output;
+  EXPECT_TRUE(has_line(kick.output, "no session 4294967295")) << kick.output;
+  const ChildResult despawn = operate({"despawn", "2147483648"});
+  EXPECT_TRUE(despawn.exited && despawn.exit_code == 1) << despawn.output;
+  EXPECT_TRUE(has_line(despawn.output, "no agent 2147483648")) << despawn.output;
+  const ChildResult negative = operate({"kick", "-1"});
+  EXPECT_TRUE(negative.exited && negative.exit_code != 0 && negative.exit_code != 1)
+      << negative.output;
 
   const ChildResult intruder = run_operator({"--secret", "guess", "resume"}, port_);
   ASSERT_TRUE(intruder.exited) << intruder.output;

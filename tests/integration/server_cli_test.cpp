@@ -219,6 +219,13 @@ TEST_F(ServerCliTest, BadCommandLineFailsWithoutRunning) {
     EXPECT_NE(r.exit_code, 0) << args[0] << "\n" << r.output;
     EXPECT_EQ(summary_ticks(r.output), -1) << r.output;
   }
+  // A name for a camera it would not run: the scene's cameras have names of their own.
+  const RunResult name_only = run({"--camera-name", "stage", "--no-net", "--ticks", "1"}, 30s);
+  ASSERT_TRUE(exited_with(name_only, -1));
+  EXPECT_NE(name_only.exit_code, 0) << name_only.output;
+  EXPECT_NE(name_only.output.find("--camera-name requires --camera"), std::string::npos)
+      << name_only.output;
+  EXPECT_EQ(summary_ticks(name_only.output), -1) << name_only.output;
   const RunResult help = run({"--help"}, 30s);
   ASSERT_TRUE(exited_ok(help));
   EXPECT_NE(help.output.find("--as-fast-as-possible"), std::string::npos) << help.output;

@@ -148,11 +148,30 @@ TEST(VisionCli, CameraNameNamesTheTrackSetsAndMustBeUrlSafe) {
   ASSERT_FALSE(cameras.empty()) << r.output;
   for (const std::string& c : cameras) EXPECT_EQ(c, "stage-left");
 
+  // A bad name is bad configuration: exit 5, which throng-vision.service does not restart on
+  // (CLI11's usage codes it would, for ever).
   const RunResult bad = run_vision({"--server", where, "--camera", "synthetic:", "--camera-name",
                                     "stage left", "--seconds", "3"});
   ASSERT_TRUE(bad.exited) << bad.output;
-  EXPECT_NE(bad.exit_code, 0);
-  EXPECT_NE(bad.output.find("--camera-name"), std::string::npos) << bad.output;
+  EXPECT_EQ(bad.exit_code, 5) << bad.output;
+  EXPECT_NE(bad.output.find("--camera-name 'stage left': must be"), std::string::npos)
+      << bad.output;
+
+  // Empty, as the service passes an unset setting: the name is made from the URI.
+  cameras.clear();
+  const RunResult unnamed =
+      run_vision({"--server", where, "--camera", "synthetic:people=1", "--camera-name", "",
+                  "--secret", "s3cret", "--seconds", "3"},
+                 [&] {
+                   for (auto& c : server->take_commands()) {
+                     if (auto* t = std::get_if<net::TracksReceived>(&c))
+                       cameras.push_back(t->tracks.camera);
+                   }
+                 });
+  ASSERT_TRUE(unnamed.exited) << unnamed.output;
+  EXPECT_EQ(unnamed.exit_code, 0) << unnamed.output;
+  ASSERT_FALSE(cameras.empty()) << unnamed.output;
+  for (const std::string& c : cameras) EXPECT_EQ(c, "synthetic-people-1");
 }
 
 TEST(VisionCli, RefusedCredentialsExitFour) {

@@ -39,8 +39,26 @@ TEST(CameraName, FromUriIsReadableAndSafe) {
   EXPECT_EQ(camera_name_from_uri("::/?x"), "camera-0");
   for (const char* uri : {"v4l2:/dev/video0", "file:clip one.mp4", "rtsp://u:p@h/s", "--a--"}) {
     EXPECT_TRUE(is_camera_name(camera_name_from_uri(uri))) << uri;
-    EXPECT_EQ(camera_name_from_uri(uri), camera_name_from_uri(uri)) << uri;  // stable
   }
+}
+
+// The hash of a long URI is pinned: a vision host keeps its camera's name across hosts,
+// compilers and versions, or operators' scripts stop finding it. It is made from the URI
+// without its credentials and query, so a new password or token neither renames the camera
+// nor leaves a trace of the old one in the name.
+TEST(CameraName, LongUriNamesAreStableAndLeaveSecretsOut) {
+  const std::string uri =
+      "rtsp://admin:s3cret@cameras.venue.example:554/streams/main-hall/north-balcony/"
+      "high-quality?token=1";
+  const std::string expected = "rtsp-cameras.venue.example-554-streams-main-hall-north-9eeb1f5f";
+  EXPECT_EQ(camera_name_from_uri(uri), expected);
+  EXPECT_EQ(
+      camera_name_from_uri("rtsp://operator:an0ther@cameras.venue.example:554/streams/main-hall/"
+                           "north-balcony/high-quality?token=2"),
+      expected);
+  EXPECT_EQ(camera_name_from_uri(
+                "rtsp://cameras.venue.example:554/streams/main-hall/north-balcony/high-quality"),
+            expected);
 }
 
 TEST(CameraName, LongUrisStayApartWithinTheLimit) {
@@ -50,9 +68,8 @@ TEST(CameraName, LongUrisStayApartWithinTheLimit) {
   EXPECT_TRUE(is_camera_name(a)) << a;
   EXPECT_TRUE(is_camera_name(b)) << b;
   EXPECT_EQ(a.size(), kMaxCameraNameBytes);
-  EXPECT_NE(a, b);
-  EXPECT_EQ(a.rfind("file-srv-recordings-", 0), 0u) << a;
-  EXPECT_EQ(a, camera_name_from_uri(base + "/one.mp4"));
+  EXPECT_EQ(a, "file-srv-recordings-" + std::string(35, 'x') + "-c102c229");
+  EXPECT_EQ(b, "file-srv-recordings-" + std::string(35, 'x') + "-ab097de3");
 }
 
 }  // namespace

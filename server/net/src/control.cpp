@@ -9,6 +9,7 @@
 
 #include "address.hpp"
 #include "server_impl.hpp"
+#include "throng/protocol/camera_name.hpp"
 #include "throng/protocol/version.hpp"
 #include "ws_connection.hpp"
 
@@ -223,13 +224,8 @@ void Server::Impl::on_hello(const std::shared_ptr<Connection>& c, const protocol
 
 void Server::Impl::on_track_set(detail::Session& s, protocol::TrackSet tracks) {
   if (s.role != protocol::Role::Vision) return drop(Drop::NotVision);
-  detail::AtomicCounters::add(counters.track_sets);
-  if (std::find(s.cameras.begin(), s.cameras.end(), tracks.camera) == s.cameras.end() &&
-      s.cameras.size() < kMaxCamerasPerVisionSession) {
-    s.cameras.push_back(tracks.camera);
-    const std::lock_guard lock(vision_mutex);
-    vision_cameras.push_back({s.id, tracks.camera});
-  }
+  remember_camera(s, tracks.camera);
+  detail::AtomicCounters::add(counters.track_sets);  // after: a set counted is a name known
   TracksReceived got{s.id, std::move(tracks), detail::unix_us_now()};
   const std::lock_guard lock(command_mutex);
   // The simulation wants the newest set of each camera; older ones it has not taken are
@@ -246,6 +242,27 @@ void Server::Impl::on_track_set(detail::Session& s, protocol::TrackSet tracks) {
     return;
   }
   pending_tracks.push_back(std::move(got));
+}
+
+// A name that breaks the rule is no camera an operator could name; its tracks still count (a
+// throng-vision older than camera names sends its URI), but nothing can reach it.
+void Server::Impl::remember_camera(detail::Session& s, const std::string& camera) {
+  const auto has = [](const std::vector<std::string>& names, const std::string& name) {
+    return std::find(names.begin(), names.end(), name) != names.end();
+  };
+  if (has(s.cameras, camera)) return;
+  if (!protocol::is_camera_name(camera)) {
+    if (has(s.bad_cameras, camera)) return;
+    if (s.bad_cameras.size() < kMaxCamerasPerVisionSession) s.bad_cameras.push_back(camera);
+    drop(Drop::BadValue);
+    return;
+  }
+  if (s.cameras.size() >= kMaxCamerasPerVisionSession) return;
+  const std::lock_guard lock(vision_mutex);
+  // Not marked as seen: once another session's cameras are gone, a later set may fit.
+  if (vision_cameras.size() >= kMaxVisionCameras) return;
+  s.cameras.push_back(camera);
+  vision_cameras.push_back({s.id, camera});
 }
 
 void Server::Impl::on_operator_command(detail::Session& s, const protocol::OperatorCommand& cmd) {

@@ -75,6 +75,7 @@ struct Server::Impl final : detail::ConnectionOwner {
   void on_operator_command(detail::Session& s, const protocol::OperatorCommand& cmd);
   [[nodiscard]] bool secret_ok(const std::string& secret, const std::string& given) const;
   void on_track_set(detail::Session& s, protocol::TrackSet tracks);
+  void remember_camera(detail::Session& s, const std::string& camera);
   uint32_t new_session_id();
   void push_command(Command command);
 
@@ -176,9 +177,5 @@ struct Server::Impl final : detail::ConnectionOwner {
   mutable std::mutex vision_mutex;
   std::vector<VisionCamera> vision_cameras;
 };
-
-// Camera names remembered per vision session: a vision process runs one camera, or a few; a
-// session naming ever new ones cannot grow the list without bound.
-inline constexpr size_t kMaxCamerasPerVisionSession = 16;
 
 }  // namespace throng::net

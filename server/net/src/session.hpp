@@ -74,7 +74,8 @@ struct Session {
   protocol::RttEstimator rtt;
   std::optional<protocol::Viewport> viewport;
   uint32_t leader = protocol::kNoAgent;
-  std::vector<std::string> cameras;  // vision: the camera names its TrackSets gave, in order
+  std::vector<std::string> cameras;      // vision: the camera names its TrackSets gave, in order
+  std::vector<std::string> bad_cameras;  // vision: names that break the rule, each counted once
   Interest interest;
   TokenBucket bucket;
   // Recent coded bits per fresh agent of its own views (0: no sample yet).

@@ -6,11 +6,6 @@ namespace throng::scene {
 
 namespace {
 
-bool name_char(char c) {
-  return (c >= 'A' && c <= 'Z') || (c >= 'a' && c <= 'z') || (c >= '0' && c <= '9') || c == '.' ||
-         c == '_' || c == '-';
-}
-
 // FNV-1a: stable across runs, hosts and library versions, unlike std::hash.
 uint32_t fnv1a(std::string_view s) {
   uint32_t h = 2166136261u;
@@ -35,14 +30,6 @@ std::string without_credentials(std::string_view uri) {
 
 }  // namespace
 
-bool is_camera_name(std::string_view name) {
-  if (name.empty() || name.size() > kMaxCameraNameBytes) return false;
-  for (const char c : name) {
-    if (!name_char(c)) return false;
-  }
-  return true;
-}
-
 std::string default_camera_name(size_t index) {
   return "camera-" + std::to_string(index);
 }
@@ -52,7 +39,7 @@ std::string camera_name_from_uri(std::string_view uri) {
   if (const size_t query = text.find('?'); query != std::string::npos) text.resize(query);
   std::string name;
   for (const char c : text) {
-    if (name_char(c) && c != '-') {
+    if (c != '-' && is_camera_name(std::string_view(&c, 1))) {
       name += c;
     } else if (!name.empty() && name.back() != '-') {
       name += '-';
@@ -62,7 +49,7 @@ std::string camera_name_from_uri(std::string_view uri) {
   if (name.empty()) return default_camera_name(0);
   if (name.size() > kMaxCameraNameBytes) {
     std::string mark = "-";
-    const uint32_t h = fnv1a(uri);
+    const uint32_t h = fnv1a(text);
     for (int shift = 28; shift >= 0; shift -= 4) mark += "0123456789abcdef"[(h >> shift) & 0xF];
     name.resize(kMaxCameraNameBytes - mark.size());
     while (!name.empty() && name.back() == '-') name.pop_back();

@@ -3,8 +3,9 @@
 // Structure: nlohmann::json parses the text (a parser callback tracks the JSON pointer of the
 // value being read, so that syntax errors and duplicate keys can name it); then Parser walks
 // the document in a fixed order (bounds, walls, goals, plans, spawners, crowd, forces, sim,
-// field_resolution, cross checks). Every check throws SceneError{path, what} internally; the
-// two public functions catch it (and anything else) and return a Status instead.
+// field_resolution, cameras, fusion, game, cross checks; the cameras in scene_cameras.cpp).
+// Every check throws SceneError{path, what} internally; the two public functions catch it (and
+// anything else) and return a Status instead.
 
 #include "throng/scene/scene_loader.hpp"
 
@@ -29,13 +30,13 @@
 
 #include <nlohmann/json.hpp>
 
-#include "throng/scene/camera_name.hpp"
+#include "scene_json.hpp"
 #include "throng/sim/world.hpp"  // kMaxGroupSize
 
 namespace throng::scene {
 namespace {
 
-using nlohmann::json;
+using namespace detail;  // what scene_cameras.cpp shares
 using sim::Area;
 using sim::CrowdDesc;
 using sim::ErrorCode;
@@ -56,53 +57,14 @@ constexpr double kInf = std::numeric_limits<double>::infinity();
 constexpr size_t kMaxDepth = 32;   // scene files nest 5 levels deep; more is a broken file
 constexpr size_t kMaxListed = 24;  // names listed in "expected one of" messages
 
-// ---- Errors and paths -------------------------------------------------------------------------
-
-struct SceneError {
-  std::string path;  // JSON pointer (RFC 6901); "" is the whole document
-  std::string what;
-};
-
-[[noreturn]] void fail(std::string path, std::string what) {
-  throw SceneError{std::move(path), std::move(what)};
-}
+// ---- Errors -----------------------------------------------------------------------------------
 
 Status scene_error(const std::string& source, const std::string& path, const std::string& what) {
   return Status::error(ErrorCode::InvalidScene,
                        source + ": " + (path.empty() ? std::string("/") : path) + ": " + what);
 }
 
-std::string escape_token(std::string_view token) {
-  std::string out;
-  out.reserve(token.size());
-  for (const char c : token) {
-    if (c == '~') {
-      out += "~0";
-    } else if (c == '/') {
-      out += "~1";
-    } else {
-      out += c;
-    }
-  }
-  return out;
-}
-
-std::string join(const std::string& path, std::string_view key) {
-  return path + "/" + escape_token(key);
-}
-std::string join(const std::string& path, size_t index) {
-  return path + "/" + std::to_string(index);
-}
-
 // ---- Formatting -------------------------------------------------------------------------------
-
-std::string dump(const json& j) {
-  return j.dump(-1, ' ', false, json::error_handler_t::replace);
-}
-
-std::string quote(std::string_view s) {
-  return dump(json(std::string(s)));
-}
 
 std::string describe(const json& j) {
   switch (j.type()) {
@@ -273,11 +235,6 @@ bool read_bool(const json& j, const std::string& path) {
   return j.get<bool>();
 }
 
-std::string read_string(const json& j, const std::string& path) {
-  if (!j.is_string()) fail(path, "expected a string, got " + describe(j));
-  return j.get<std::string>();
-}
-
 std::string read_name(const json& j, const std::string& path) {
   std::string s = read_string(j, path);
   if (s.empty()) fail(path, "must not be empty");
@@ -297,41 +254,32 @@ Vec2 read_point(const json& j, const std::string& path) {
           read_float(j[1], join(path, size_t{1}), kAny)};
 }
 
-// A JSON object whose keys must all be in `allowed`: a misspelt key is an error, not a default.
-class Object {
-public:
-  Object(const json& j, std::string path, const std::vector<std::string_view>& allowed)
-      : j_(j), path_(std::move(path)) {
-    if (!j.is_object()) fail(path_, "expected an object, got " + describe(j));
-    for (std::string_view k : allowed) allowed_.emplace_back(k);
-    for (const auto& item : j.items()) {
-      const std::string& key = item.key();
-      if (std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end()) continue;
-      if (auto s = suggestion(key, allowed_)) {
-        fail(join(path_, key), "unknown key (did you mean " + quote(*s) + "?)");
-      }
-      fail(join(path_, key), "unknown key; expected one of " + list_names(allowed_));
+}  // namespace
+
+namespace detail {
+
+std::string read_string(const json& j, const std::string& path) {
+  if (!j.is_string()) fail(path, "expected a string, got " + describe(j));
+  return j.get<std::string>();
+}
+
+Object::Object(const json& j, std::string path, const std::vector<std::string_view>& allowed)
+    : j_(j), path_(std::move(path)) {
+  if (!j.is_object()) fail(path_, "expected an object, got " + describe(j));
+  for (std::string_view k : allowed) allowed_.emplace_back(k);
+  for (const auto& item : j.items()) {
+    const std::string& key = item.key();
+    if (std::find(allowed_.begin(), allowed_.end(), key) != allowed_.end()) continue;
+    if (auto s = suggestion(key, allowed_)) {
+      fail(join(path_, key), "unknown key (did you mean " + quote(*s) + "?)");
     }
+    fail(join(path_, key), "unknown key; expected one of " + list_names(allowed_));
   }
+}
 
-  [[nodiscard]] const std::string& path() const { return path_; }
-  [[nodiscard]] std::string path(std::string_view key) const { return join(path_, key); }
-  [[nodiscard]] const json* find(std::string_view key) const {
-    const auto it = j_.find(std::string(key));
-    return it == j_.end() ? nullptr : &*it;
-  }
-  [[nodiscard]] bool has(std::string_view key) const { return find(key) != nullptr; }
-  [[nodiscard]] const json& required(std::string_view key) const {
-    const json* v = find(key);
-    if (v == nullptr) fail(path(key), "required key is missing");
-    return *v;
-  }
+}  // namespace detail
 
-private:
-  const json& j_;
-  std::string path_;
-  std::vector<std::string> allowed_;
-};
+namespace {
 
 // Optional keys of an object: the field keeps its default when the key is absent.
 void read_optional(const Object& o, std::string_view key, float& out, const Range& range) {
@@ -491,7 +439,8 @@ public:
       scene_.field_resolution = read_float(*j, root.path("field_resolution"), left_open(0, 5));
       resolution_given_ = true;
     }
-    if (const json* j = root.find("cameras")) parse_cameras(*j, root.path("cameras"));
+    if (const json* j = root.find("cameras"))
+      scene_.cameras = parse_cameras(*j, root.path("cameras"));
     if (const json* j = root.find("fusion")) parse_fusion(*j, root.path("fusion"));
     if (const json* j = root.find("game")) parse_game(*j, root.path("game"));
     check_grids();
@@ -650,48 +599,6 @@ private:
       }
     }
     read_optional(o, "report_interval", e.report_interval_s, left_open(0, 3600));
-  }
-
-  void parse_cameras(const json& j, const std::string& path) {
-    if (!j.is_array()) fail(path, "must be an array of cameras");
-    // Where each camera's name came from: its "name", or its place in the list (the default).
-    struct NameSource {
-      std::string path;
-      bool defaulted = false;
-    };
-    std::vector<NameSource> sources;
-    for (size_t i = 0; i < j.size(); ++i) {
-      const std::string item = join(path, i);
-      const Object cam(j[i], item, {"name", "source", "file", "config"});
-      sim::CameraDesc desc;
-      NameSource from{item, true};
-      if (const json* n = cam.find("name")) {
-        from = {cam.path("name"), false};
-        desc.name = read_string(*n, from.path);
-        if (!is_camera_name(desc.name)) {
-          fail(from.path, "must be " + std::string(kCameraNameRule) + ", got " + quote(desc.name));
-        }
-      } else {
-        desc.name = default_camera_name(i);
-      }
-      for (size_t k = 0; k < sources.size(); ++k) {
-        if (scene_.cameras[k].name != desc.name) continue;
-        const std::string other =
-            sources[k].defaulted ? sources[k].path + " by default" : sources[k].path;
-        if (from.defaulted) {
-          fail(item, "its default name " + quote(desc.name) + " is taken (" + other +
-                         "); give this camera a \"name\"");
-        }
-        fail(from.path, "duplicate camera name " + quote(desc.name) + " (also " + other + ")");
-      }
-      desc.source = read_string(cam.required("source"), cam.path("source"));
-      if (desc.source.empty()) fail(cam.path("source"), "must not be empty");
-      if (const json* f = cam.find("file")) desc.camera_file = read_string(*f, cam.path("file"));
-      if (const json* c = cam.find("config"))
-        desc.vision_config = read_string(*c, cam.path("config"));
-      scene_.cameras.push_back(std::move(desc));
-      sources.push_back(std::move(from));
-    }
   }
 
   void check_inside_bounds(const Rect& r, const std::string& path) const {

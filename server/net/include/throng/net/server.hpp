@@ -90,12 +90,17 @@ using Command =
     std::variant<PlayerJoined, PlayerLeft, PlayerInput, OperatorRequest, TracksReceived>;
 
 // A camera that a vision session's TrackSets have named (SPEC.md §3.10), known for as long as
-// the session lasts: where an operator's RelearnBackground for that name goes.
+// the session lasts: where an operator's RelearnBackground for that name goes. Only names that
+// keep the camera-name rule (throng/protocol/camera_name.hpp) are remembered: at most
+// kMaxCamerasPerVisionSession per session and kMaxVisionCameras in all, so that neither one
+// session nor many can grow the list without bound.
 struct VisionCamera {
   uint32_t session = 0;
   std::string camera;
   friend bool operator==(const VisionCamera&, const VisionCamera&) = default;
 };
+inline constexpr size_t kMaxCamerasPerVisionSession = 16;
+inline constexpr size_t kMaxVisionCameras = 64;
 
 struct WebSocketUpgrade;  // throng/net/websocket.hpp
 
