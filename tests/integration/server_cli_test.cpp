@@ -403,8 +403,7 @@ TEST_F(ServerCliTest, BadCameraExitsWith5AndSaysWhy) {
       run({"--camera", "file:/nonexistent/video.mp4", "--vision-config", bad_size.string(),
            "--no-net", "--ticks", "10", "--as-fast-as-possible"});
   ASSERT_TRUE(exited_with(bad_size_model, 5));
-  EXPECT_NE(bad_size_model.output.find("/size_model"), std::string::npos)
-      << bad_size_model.output;
+  EXPECT_NE(bad_size_model.output.find("/size_model"), std::string::npos) << bad_size_model.output;
 
   const fs::path broken = write_file("camera.json", R"({"image_size": [640, 480]})");
   const RunResult bad_file =
