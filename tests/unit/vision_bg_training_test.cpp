@@ -64,6 +64,7 @@ std::pair<bool, bool> after_training(const std::vector<bool>& frames, float min_
   params.training_min_share = min_share;
   params.backend = backend;
   tv::CodebookModel model({8, 8}, params);
+  if (model.backend() != backend) return {false, false};
   cv::Mat mask;
   for (bool person : frames)
     if (!model.apply(flat(person ? kPerson : kFloor), mask)) return {false, false};
@@ -72,7 +73,17 @@ std::pair<bool, bool> after_training(const std::vector<bool>& frames, float min_
   return {person_fg, floor_bg};
 }
 
-class TrainingRule : public ::testing::TestWithParam<tv::CodebookBackend> {};
+class TrainingRule : public ::testing::TestWithParam<tv::CodebookBackend> {
+protected:
+  void SetUp() override {
+    if (GetParam() == tv::CodebookBackend::Gpu) {
+      tv::CodebookParams p;
+      p.backend = tv::CodebookBackend::Gpu;
+      if (tv::CodebookModel({8, 8}, p).backend() != tv::CodebookBackend::Gpu)
+        GTEST_SKIP() << "no OpenGL 4.3 compute context here: the CPU rule is tested";
+    }
+  }
+};
 
 }  // namespace
 
@@ -98,6 +109,29 @@ TEST_P(TrainingRule, FloorSeenInHalfTheFramesIsTheBackground) {
   const auto [person, floor] = after_training(frames, 0.25f, GetParam());
   EXPECT_TRUE(person);
   EXPECT_TRUE(floor);
+}
+
+// A pixel no word explains a quarter of the time (the floor 23 of 100 frames, four looks of
+// 18-20 each, all five in the codebook's slots): its most frequent word, the floor, stays, the
+// rest go.
+TEST_P(TrainingRule, TheMostFrequentWordStaysWhateverItsShare) {
+  tv::CodebookParams params;
+  params.training_frames = 100;
+  params.max_codewords = 6;
+  params.backend = GetParam();
+  tv::CodebookModel model({8, 8}, params);
+  ASSERT_EQ(model.backend(), GetParam());
+  const cv::Vec3b looks[4] = {{200, 40, 40}, {40, 200, 40}, {20, 20, 20}, {240, 240, 60}};
+  cv::Mat mask;
+  for (int i = 0; i < 100; ++i) {
+    // The floor every fifth frame and three more, the looks in turn between.
+    const bool floor = i % 5 == 0 || i == 1 || i == 51 || i == 99;
+    ASSERT_TRUE(model.apply(flat(floor ? kFloor : looks[i % 5 - 1]), mask));
+  }
+  ASSERT_TRUE(model.apply(flat(kFloor), mask));
+  EXPECT_EQ(cv::countNonZero(mask), 0) << "the floor is the background";
+  ASSERT_TRUE(model.apply(flat(looks[1]), mask));
+  EXPECT_EQ(cv::countNonZero(mask), 64) << "a look seen in a fifth of the frames is not";
 }
 
 INSTANTIATE_TEST_SUITE_P(Backends, TrainingRule,

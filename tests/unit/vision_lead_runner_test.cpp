@@ -103,19 +103,21 @@ TEST(VisionRunner, CameraWithoutCameraFileStartsFromTheDefaultCamera) {
 // one again until it has trained, and the runner counts it.
 TEST(VisionRunner, RelearnBackgroundRestartsTraining) {
   tv::RunnerOptions options;
-  options.source = "synthetic:people=4,seed=3,width=160,height=120,fps=30";
+  // Paced at 30 fps: the retraining's second outlasts the test's polling by far.
+  options.source = "synthetic:people=4,seed=3,width=160,height=120,fps=30,realtime=1";
   options.config.detector = "blobs";
-  options.config.codebook.training_frames = 10;
+  options.config.codebook.training_frames = 30;
   auto runner = tv::VisionRunner::start(options);
   ASSERT_TRUE(runner) << runner.error().message;
-  ASSERT_TRUE(wait_until([&] { return (*runner)->stats().frames >= 20; }, 30s));
+  ASSERT_TRUE(wait_until([&] { return (*runner)->stats().confirmed_tracks > 0; }, 30s));
   EXPECT_EQ((*runner)->stats().relearns, 0u);
   (*runner)->relearn_background();
-  (*runner)->relearn_background();  // before the next frame: one restart
   ASSERT_TRUE(wait_until([&] { return (*runner)->stats().relearns >= 1; }, 30s));
+  // Training again: for its 30 frames nobody is published as tracked.
+  EXPECT_EQ((*runner)->stats().confirmed_tracks, 0u);
   const uint64_t at = (*runner)->stats().frames;
   ASSERT_TRUE(wait_until([&] { return (*runner)->stats().frames >= at + 5; }, 30s));
-  EXPECT_EQ((*runner)->stats().relearns, 1u);
+  EXPECT_EQ((*runner)->stats().relearns, 1u) << "one request, one restart";
   (*runner)->stop();
 }
 

@@ -5,7 +5,9 @@ set(throng_synth_sources
   ${CMAKE_CURRENT_LIST_DIR}/../src/synthetic.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/synthetic_options.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/synthetic_render.cpp
+  ${CMAKE_CURRENT_LIST_DIR}/../src/synthetic_floor.cpp
   ${CMAKE_CURRENT_LIST_DIR}/../src/synthetic_world.cpp)
 target_sources(throng_vision PRIVATE ${throng_synth_sources})
 set_source_files_properties(${CMAKE_CURRENT_LIST_DIR}/../src/synthetic_render.cpp
+                            ${CMAKE_CURRENT_LIST_DIR}/../src/synthetic_floor.cpp
   PROPERTIES COMPILE_OPTIONS "-O3;-fno-math-errno;-fno-trapping-math")

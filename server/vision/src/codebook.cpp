@@ -584,8 +584,7 @@ struct CodebookModel::Impl {
     const auto big_n = static_cast<uint16_t>(p.training_frames);
     const uint16_t first = static_cast<uint16_t>(st.frames + 1 - p.training_frames);
     const size_t base = static_cast<size_t>(y) * static_cast<size_t>(size.width);
-    const auto min_hits =
-        static_cast<int>(std::ceil(static_cast<double>(p.training_min_share) * p.training_frames));
+    const int min_hits = detail::training_min_hits(p);
     for (int xcol = 0; xcol < size.width; ++xcol) {
       const size_t i = base + static_cast<size_t>(xcol);
       int top = -1;  // the most frequent word (the first of equals)

@@ -3,6 +3,7 @@
 // (codebook.cpp) and the GPU model (codebook_gpu.cpp), which differ only in how they do the
 // per-pixel work: when a frame is a global illumination change (seed 003) and which response
 // it gets, when the auxiliary codebook's cycle ends, and the gain surface of a compensation.
+#include <cmath>
 #include <cstdint>
 #include <cstdlib>
 
@@ -11,6 +12,14 @@
 #include "throng/vision/codebook.hpp"
 
 namespace throng::vision::detail {
+
+// Matches a word needs in the training to stay when it is not its pixel's most frequent
+// (CodebookParams::training_min_share). The epsilon keeps 0.3 of 100 frames at 30: the share
+// is a float, 0.3f * 100 is 30.000001.
+inline int training_min_hits(const CodebookParams& p) {
+  return static_cast<int>(
+      std::ceil(static_cast<double>(p.training_min_share) * p.training_frames - 1e-4));
+}
 
 // Per pixel and channel (CV_32FC3 of the frame's size): the gain between the frame and the
 // model's background (both CV_8UC3), a quadratic surface in x, y fitted by least squares to

@@ -608,8 +608,7 @@ std::string shader_source(const char* kernel, const Layout& l, const CodebookPar
   def("MOTION", std::to_string(p.motion_threshold));
   def("TRAIN_N", std::to_string(p.training_frames));
   def("TRAIN_GAP", std::to_string(p.training_max_gap));
-  def("TRAIN_MIN_HITS", u(static_cast<int64_t>(std::ceil(static_cast<double>(p.training_min_share) *
-                                                         p.training_frames))));
+  def("TRAIN_MIN_HITS", u(detail::training_min_hits(p)));
 
   // Storage: the slot planes over `blocks` buffers; rd/wr address (global slot, word, pixel).
   std::string storage;

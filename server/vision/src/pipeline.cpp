@@ -170,6 +170,7 @@ void Pipeline::relearn_background() {
   background_age_ = 1 << 30;
   raw_foreground_.setTo(0);
   foreground_.setTo(0);
+  if (!shadow_mask_.empty()) shadow_mask_.setTo(0);
   detections_.clear();
   reset_tracks();
 }

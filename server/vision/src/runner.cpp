@@ -97,10 +97,16 @@ VisionRunner::VisionRunner(RunnerOptions options, Calibration calibration,
                            std::unique_ptr<FrameSource> source)
     : options_(std::move(options)),
       calibration_(std::move(calibration)),
-      source_(std::move(source)) {}
+      source_(std::move(source)),
+      current_calibration_(calibration_) {}
 
 VisionRunner::~VisionRunner() {
   stop();
+}
+
+Calibration VisionRunner::calibration() const {
+  std::lock_guard lock(mutex_);
+  return current_calibration_;
 }
 
 void VisionRunner::relearn_background() {
@@ -224,6 +230,10 @@ void VisionRunner::run_loop() {
         break;
       }
       pipeline_.emplace(std::move(*created));
+      {
+        std::lock_guard lock(mutex_);
+        current_calibration_ = pipeline_->calibration();
+      }
       if (learn_size_) pipeline_->learn_size_model(size_fit_params(options_.config.size_model));
       std::lock_guard lock(mutex_);
       stats_.codebook_backend = pipeline_->background().backend_info();
@@ -237,7 +247,10 @@ void VisionRunner::run_loop() {
     std::lock_guard lock(mutex_);
     stats_.connected = true;
     stats_.relearns += relearn ? 1 : 0;
-    if (learn_size_ && pipeline_->size_fit()) stats_.calibration_source = "size model";
+    if (learn_size_ && pipeline_->size_fit() && stats_.calibration_source != "size model") {
+      stats_.calibration_source = "size model";
+    }
+    if (learn_size_) current_calibration_ = pipeline_->calibration();
     if (!processed) {
       stats_.bad_frames += 1;
       stats_.last_error = processed.error().message;

@@ -247,9 +247,13 @@ Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, 
     inliers += r.valid && r.head <= p.inlier_fraction;
   }
   std::vector<double> angles;
-  for (const PersonObservation& o : observations)
-    angles.push_back(residual(cam, o, p, true).angle_deg);
-  std::nth_element(angles.begin(), angles.begin() + n / 2, angles.end());
+  for (const PersonObservation& o : observations) {
+    const Residual r = residual(cam, o, p, true);
+    if (r.valid) angles.push_back(r.angle_deg);  // one the camera cannot see says nothing
+  }
+  if (angles.empty()) angles.push_back(90);
+  const size_t half = angles.size() / 2;
+  std::nth_element(angles.begin(), angles.begin() + static_cast<ptrdiff_t>(half), angles.end());
   std::nth_element(errors.begin(), errors.begin() + n / 2, errors.end());
   SizeFit fit;
   fit.focal_px = cam.f;
@@ -259,7 +263,7 @@ Result<SizeFit> fit_size_model(std::span<const PersonObservation> observations, 
   fit.observations = n;
   fit.inlier_share = static_cast<double>(inliers) / n;
   fit.median_error = errors[static_cast<size_t>(n / 2)];
-  fit.median_angle_deg = angles[static_cast<size_t>(n / 2)];
+  fit.median_angle_deg = angles[half];
   if (fit.median_angle_deg > p.max_median_angle_deg) {
     return Error{ErrorCode::BadInput,
                  fmt::format("the isolated people's streaks are {:.0f} deg off the best upright "

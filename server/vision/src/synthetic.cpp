@@ -134,12 +134,20 @@ void SyntheticSource::Impl::render(cv::Mat& image) {
   for (size_t i = 0; i < n; ++i)
     if (world.active(i))
       synth::body_ellipsoids(people[i], cam, static_cast<uint16_t>(i + 1), prims);
-  // Lowest first: the depth test decides what shows; the order only matters for anti-aliased
-  // edges, which blend over what is already drawn.
+  // Farthest first (looking straight down: lowest first): the depth test decides what shows;
+  // the order only matters for anti-aliased edges, which blend over what is already drawn.
   order.resize(prims.size());
   std::iota(order.begin(), order.end(), size_t{0});
-  std::stable_sort(order.begin(), order.end(),
-                   [&](size_t a, size_t b) { return prims[a].centre[2] < prims[b].centre[2]; });
+  if (cam.tilted()) {
+    std::stable_sort(order.begin(), order.end(), [&](size_t a, size_t b) {
+      const cv::Vec3d& ca = prims[a].centre;
+      const cv::Vec3d& cb = prims[b].centre;
+      return cam.depth(ca[0], ca[1], ca[2]) > cam.depth(cb[0], cb[1], cb[2]);
+    });
+  } else {
+    std::stable_sort(order.begin(), order.end(),
+                     [&](size_t a, size_t b) { return prims[a].centre[2] < prims[b].centre[2]; });
+  }
   for (size_t k : order) {
     const Ellipsoid& e = prims[k];
     synth::draw_ellipsoid(cam, light, e, canvas);

@@ -87,14 +87,6 @@ struct Camera {
     }
     return floor_to_image().inv();
   }
-  // The floor point imaged at (u, v); false above the horizon or beyond kMaxRange.
-  bool pixel_to_floor(double u, double v, cv::Point2d* p) const {
-    const cv::Vec3d d = ray(u, v);
-    if (d[2] >= -1e-9) return false;
-    const double t = height / -d[2];
-    *p = {cx + t * d[0], cy + t * d[1]};
-    return std::hypot(p->x - cx, p->y - cy) <= kMaxRange * height;
-  }
   // Floor rectangle whose points image inside the frame (x0, y0, x1, y1), within kMaxRange.
   [[nodiscard]] cv::Vec4d floor_view() const {
     if (!tilted()) {

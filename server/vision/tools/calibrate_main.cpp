@@ -323,8 +323,10 @@ int main(int argc, char** argv) {
       if (!config) return fail({kExitBadInput, config.error().message});
       options.config = std::move(*config);
     }
-    options.config.size_model.person_height_m = static_cast<float>(person_height);
-    options.config.size_model.fov_deg = static_cast<float>(fov);
+    // The flags win over the config's size_model section only where given.
+    if (app.count("--person-height") > 0)
+      options.config.size_model.person_height_m = static_cast<float>(person_height);
+    if (app.count("--fov") > 0) options.config.size_model.fov_deg = static_cast<float>(fov);
     if (tv::Status ok = tv::validate_size_model_params(options.config.size_model); !ok) {
       return fail({kExitBadInput, "--person-height / --fov: " + ok.error().message});
     }

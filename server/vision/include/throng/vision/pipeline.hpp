@@ -51,10 +51,10 @@ struct VisionConfig {
 };
 
 // JSON object with optional sections "codebook", "shadows", "size_model", "blobs", "tracker",
-// "heads" (with "model", a
-// file name relative to the config file) and keys "detector", "threads", "protect_tracks",
-// "protect_margin_px", "protect_min_travel_m". Unknown keys and wrong types are errors naming the
-// JSON pointer; missing keys keep their defaults; values are range-checked by each part.
+// "heads" (with "model", a file name relative to the config file) and keys "detector", "threads",
+// "protect_tracks", "protect_margin_px", "protect_min_travel_m". Unknown keys and wrong types are
+// errors naming the JSON pointer; missing keys keep their defaults; values are range-checked by
+// each part.
 Result<VisionConfig> parse_vision_config(const std::string& json_text, const std::string& origin);
 Result<VisionConfig> load_vision_config(const std::filesystem::path& file);
 std::string vision_config_json(const VisionConfig& config);  // every key, for --print-config

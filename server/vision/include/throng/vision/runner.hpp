@@ -71,9 +71,10 @@ public:
   };
   [[nodiscard]] Published latest_published() const;
   [[nodiscard]] RunnerStats stats() const;
-  // The calibration the stage started with (the camera file's, or the default camera's until
-  // a size model is learnt).
-  [[nodiscard]] const Calibration& calibration() const { return calibration_; }
+  // The image <-> floor mapping the stage uses now: the camera file's, the synthetic camera's,
+  // or (without a camera file) the default camera's until a size model is learnt, then the
+  // size model's. Empty before the first frame of a camera without a camera file. Any thread.
+  [[nodiscard]] Calibration calibration() const;
   // Starts a fresh background training at the next frame (the operator's relearn-background).
   // Any thread; requests made before that frame coalesce into one.
   void relearn_background();
@@ -93,7 +94,8 @@ private:
   std::atomic<bool> stop_{false};
   std::atomic<bool> relearn_{false};
   bool learn_size_ = false;
-  mutable std::mutex mutex_;  // guards latest_ and stats_
+  mutable std::mutex mutex_;  // guards latest_, stats_ and current_calibration_
+  Calibration current_calibration_;
   std::shared_ptr<const TrackSet> latest_;
   std::chrono::steady_clock::time_point published_;
   RunnerStats stats_;

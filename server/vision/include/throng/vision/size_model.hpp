@@ -101,9 +101,8 @@ Result<Calibration> upright_camera(double focal_px, double tilt_deg, double heig
                                    cv::Size image);
 
 // Elongated regions of a cleaned foreground mask (0/255) that look like one upright person:
-// area within [min_area_px, max_area_fraction of the image], main axis at least `min_elongation`
-// and at most `max_elongation`
-// times the cross axis, not touching the image border. Appended to `out`.
+// area within [min_area_px, max_area_fraction of the image], main axis from `min_elongation`
+// to `max_elongation` times the cross axis, not touching the image border. Appended to `out`.
 struct ObservationParams {
   int min_area_px = 120;
   double max_area_fraction = 0.02;

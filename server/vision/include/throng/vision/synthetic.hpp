@@ -8,7 +8,7 @@
 // straight down (or tilted by `tilt`), with the horizontal field of view `fov`. Each part of a
 // person (legs, arms, torso, shoulders, head) is projected at its own height, so a person near the
 // nadir is seen from above as head and shoulders and one far from it leans outwards, showing a
-// side: the perspective lean grows with the distance from the nadir, as in seed 000 (section 3.1).
+// side: the perspective lean grows with the distance from the nadir.
 //
 // Floor frame: metres, x to the right of the image, y up the image (right-handed, z up towards
 // the camera). Image: pixels, 0-based, origin at the top-left pixel's centre.
@@ -55,8 +55,8 @@
 //   shadow_softness=1  penumbra of the shadows: 1 an overcast-soft edge widening with height,
 //                      0 a point light (the sun): hard edges, 0..2
 //   tilt=0             the camera's tilt from looking straight down towards floor +y (up the
-//                      image), degrees, 0..60: a mast or wall camera; the floor is modelled and
-//                      people walk within 4 camera heights of the nadir
+//                      image), degrees, 0..60: a mast or wall camera; people walk in the view's
+//                      bounding rectangle, whose far side is cut 4 camera heights out
 //   floor=random       the floor's look: random (one of four tiled or paved styles, by seed)
 //                      or zebra (white bands on asphalt across floor y, nothing else)
 // Unknown keys, missing '=', malformed or out-of-range values are Error{BadInput} naming the key.
