@@ -5,8 +5,8 @@
 #include <thread>
 
 #include <spdlog/spdlog.h>
-#include <boost/asio/executor_work_guard.hpp>
-#include <boost/asio/io_context.hpp>
+
+#include "throng/client/io_thread.hpp"
 
 namespace throng::client_app {
 
@@ -35,23 +35,9 @@ const char* state_name(client::ConnectionState s) {
 
 }  // namespace
 
-// One io thread for the session (Session's threading rule: run its context on one thread).
-struct LiveView::Io {
-  boost::asio::io_context io{1};
-  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard =
-      boost::asio::make_work_guard(io);
-  std::thread thread{[this] { io.run(); }};
-
-  ~Io() {
-    // Let the session's posted teardown (Bye, Disconnect) go out, bounded, then stop.
-    guard.reset();
-    const auto until = std::chrono::steady_clock::now() + std::chrono::seconds(2);
-    while (!io.stopped() && std::chrono::steady_clock::now() < until) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    io.stop();
-    thread.join();
-  }
+// One io thread for the session; its teardown gets up to 2 s to go out.
+struct LiveView::Io : client::IoThread {
+  Io() : IoThread(std::chrono::seconds(2)) {}
 };
 
 LiveView::LiveView(const Options& options) : options_(options), io_(std::make_unique<Io>()) {
@@ -67,7 +53,7 @@ LiveView::LiveView(const Options& options) : options_(options), io_(std::make_un
   cfg.decode = true;
   cfg.reconnect = true;
   delay_s_ = cfg.interpolation_delay_s;
-  session_ = std::make_unique<client::Session>(io_->io, cfg);
+  session_ = std::make_unique<client::Session>(io_->context(), cfg);
   session_->on_event = [this](const protocol::Event& e) { inbox_.push(e); };
   session_->start();
   spdlog::info("connection: connecting to {} as {}", address_,

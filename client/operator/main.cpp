@@ -30,10 +30,9 @@
 #include <spdlog/sinks/stdout_color_sinks.h>
 #include <spdlog/spdlog.h>
 #include <CLI/CLI.hpp>
-#include <boost/asio/executor_work_guard.hpp>
-#include <boost/asio/io_context.hpp>
 
 #include "throng/client/address.hpp"
+#include "throng/client/io_thread.hpp"
 #include "throng/client/session.hpp"
 #include "throng/protocol/operator_names.hpp"
 
@@ -112,25 +111,6 @@ void add_ops(CLI::App& app, Options& o) {
   app.require_subcommand(1);
 }
 
-// The Session's io_context on a thread of its own (the Session's rule: one thread). Declared
-// before the Session, so destroyed after it: the Session's teardown (Bye) still goes out.
-struct Io {
-  boost::asio::io_context io{1};
-  boost::asio::executor_work_guard<boost::asio::io_context::executor_type> guard =
-      boost::asio::make_work_guard(io);
-  std::thread thread{[this] { io.run(); }};
-
-  ~Io() {
-    guard.reset();
-    const auto until = Clock::now() + std::chrono::seconds(1);
-    while (!io.stopped() && Clock::now() < until) {
-      std::this_thread::sleep_for(std::chrono::milliseconds(5));
-    }
-    io.stop();
-    thread.join();
-  }
-};
-
 int run(const Options& o) {
   throng::client::ClientConfig cfg;
   if (!throng::client::split_host_port(o.server, cfg.host, cfg.port)) {
@@ -144,8 +124,9 @@ int run(const Options& o) {
   cfg.interpolate = false;
   cfg.reconnect = false;  // one try: the timeout is the caller's
 
-  Io io;
-  throng::client::Session session(io.io, cfg);
+  // Declared before the Session, so destroyed after it: its teardown (Bye) still goes out.
+  throng::client::IoThread io(std::chrono::seconds(1));
+  throng::client::Session session(io.context(), cfg);
   std::mutex mutex;
   std::optional<throng::protocol::OperatorResult> answer;
   session.on_operator_result = [&](const throng::protocol::OperatorResult& r) {
