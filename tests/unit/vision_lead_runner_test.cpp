@@ -150,3 +150,29 @@ TEST(VisionPipeline, RelearnBackgroundForgetsTheModelAndTheTracks) {
     EXPECT_TRUE((*set)->tracks.empty()) << "nothing is found while the model trains again";
   }
 }
+
+// A size model fitted in the background lands while frames go on, and it is the camera's.
+TEST(VisionPipeline, SizeModelFittedInTheBackgroundLands) {
+  tv::SyntheticSource source(*tv::parse_synthetic_options(
+      "people=15,seed=11,width=320,height=240,tilt=30,camera_height=6,fov=70"));
+  tv::VisionConfig config;
+  config.detector = "blobs";
+  config.codebook.training_frames = 30;
+  auto calib = tv::default_camera(config.size_model, {320, 240});
+  ASSERT_TRUE(calib);
+  auto pipeline = tv::Pipeline::create(*calib, config, {320, 240});
+  ASSERT_TRUE(pipeline) << pipeline.error().message;
+  pipeline->learn_size_model(tv::size_fit_params(config.size_model), true);
+  int frames = 0;
+  for (; frames < 900 && !pipeline->size_fit(); ++frames) {
+    auto f = source.next();
+    ASSERT_TRUE(f);
+    ASSERT_TRUE(pipeline->process(*f));
+  }
+  ASSERT_TRUE(pipeline->size_fit()) << pipeline->size_model_status().error().message;
+  EXPECT_NEAR(pipeline->size_fit()->tilt_deg, 30, 6);
+  EXPECT_NEAR(pipeline->size_fit()->camera_height_m, 6, 1.2);
+  // The stage uses it: its calibration is the fit's.
+  EXPECT_NEAR(pipeline->calibration().geometry().height_m, pipeline->size_fit()->camera_height_m,
+              1e-9);
+}

@@ -180,9 +180,10 @@ void Pipeline::set_calibration(Calibration calibration) {
   reset_tracks();
 }
 
-void Pipeline::learn_size_model(SizeFitParams params) {
+void Pipeline::learn_size_model(SizeFitParams params, bool in_background) {
   size_learning_.emplace();
   size_learning_->params = params;
+  size_learning_->in_background = in_background;
 }
 
 Status Pipeline::size_model_status() const {
@@ -203,13 +204,30 @@ void Pipeline::update_size_model() {
   if (l.observations.size() > kMaxObservations)
     l.observations.erase(l.observations.begin(),
                          l.observations.begin() + static_cast<ptrdiff_t>(kMaxObservations / 2));
+  if (l.pending.valid()) {  // one fit at a time; frames go on meanwhile
+    if (l.pending.wait_for(std::chrono::seconds(0)) != std::future_status::ready) return;
+    take_size_fit(l.pending.get());
+    return;
+  }
   if (--l.frames_until_fit > 0 ||
       static_cast<int>(l.observations.size()) < l.params.min_observations) {
     return;
   }
   l.frames_until_fit = l.interval;
   l.interval = std::min(kMaxInterval, 2 * l.interval);
-  auto fit = fit_size_model(l.observations, size_, l.params);
+  if (l.in_background) {
+    // The thread owns copies: the pipeline may move, and its observations keep growing.
+    l.pending = std::async(std::launch::async,
+                           [observations = l.observations, size = size_, params = l.params] {
+                             return fit_size_model(observations, size, params);
+                           });
+    return;
+  }
+  take_size_fit(fit_size_model(l.observations, size_, l.params));
+}
+
+void Pipeline::take_size_fit(Result<SizeFit> fit) {
+  SizeLearning& l = *size_learning_;
   if (!fit) {
     if (l.last) spdlog::warn("vision: size model: {}", fit.error().message);
     l.last = fit.error();

@@ -234,7 +234,9 @@ void VisionRunner::run_loop() {
         std::lock_guard lock(mutex_);
         current_calibration_ = pipeline_->calibration();
       }
-      if (learn_size_) pipeline_->learn_size_model(size_fit_params(options_.config.size_model));
+      // A live camera: the fit runs beside the frames, not inside one.
+      if (learn_size_)
+        pipeline_->learn_size_model(size_fit_params(options_.config.size_model), true);
       std::lock_guard lock(mutex_);
       stats_.codebook_backend = pipeline_->background().backend_info();
     }

@@ -5,6 +5,7 @@
 // process(); the runner (runner.hpp) puts it on its own thread next to the simulation.
 
 #include <filesystem>
+#include <future>
 #include <optional>
 #include <string>
 #include <unordered_map>
@@ -98,8 +99,11 @@ public:
   void set_calibration(Calibration calibration);
   // For a camera without a camera file: learn the person-size model from the foreground's
   // isolated people (size_model.hpp), fitted once enough are seen and refitted at growing
-  // intervals; each fit that moves the camera noticeably replaces the calibration.
-  void learn_size_model(SizeFitParams params);
+  // intervals; each fit that moves the camera noticeably replaces the calibration. A fit takes
+  // about half a second: `in_background` runs it on a thread of its own while frames go on (a
+  // live camera), and it lands at the first frame after it is done; otherwise it runs inside
+  // the frame that asks for it, so a run over a file gives the same result every time.
+  void learn_size_model(SizeFitParams params, bool in_background = false);
   [[nodiscard]] const std::optional<SizeFit>& size_fit() const { return size_fit_; }
   // Why no size model holds yet (too few isolated people seen, or the last fit's reason); Ok
   // once one does, or when none is being learnt.
@@ -154,10 +158,13 @@ private:
     int64_t frames_until_fit = 0;
     int64_t interval = 25;  // frames, doubling after each fit up to max_interval
     Status last{Ok{}};
+    bool in_background = false;
+    std::future<Result<SizeFit>> pending;  // a fit running in the background
   };
   std::optional<SizeLearning> size_learning_;
   std::optional<SizeFit> size_fit_;
   void update_size_model();
+  void take_size_fit(Result<SizeFit> fit);
 };
 
 }  // namespace throng::vision
