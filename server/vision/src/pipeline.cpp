@@ -177,6 +177,7 @@ void Pipeline::relearn_background() {
 
 void Pipeline::set_calibration(Calibration calibration) {
   calibration_ = std::move(calibration);
+  ++calibration_changes_;
   reset_tracks();
 }
 

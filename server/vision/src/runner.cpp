@@ -249,10 +249,11 @@ void VisionRunner::run_loop() {
     std::lock_guard lock(mutex_);
     stats_.connected = true;
     stats_.relearns += relearn ? 1 : 0;
-    if (learn_size_ && pipeline_->size_fit() && stats_.calibration_source != "size model") {
+    if (pipeline_->calibration_changes() != calibration_changes_) {  // a size model landed
+      calibration_changes_ = pipeline_->calibration_changes();
+      current_calibration_ = pipeline_->calibration();
       stats_.calibration_source = "size model";
     }
-    if (learn_size_) current_calibration_ = pipeline_->calibration();
     if (!processed) {
       stats_.bad_frames += 1;
       stats_.last_error = processed.error().message;

@@ -4,6 +4,7 @@
 // Each frame in, the current track set out, with the time each stage took. One thread calls
 // process(); the runner (runner.hpp) puts it on its own thread next to the simulation.
 
+#include <cstdint>
 #include <filesystem>
 #include <future>
 #include <optional>
@@ -120,6 +121,9 @@ public:
   [[nodiscard]] const StageTimes& times() const { return times_; }
   [[nodiscard]] const CodebookModel& background() const { return background_; }
   [[nodiscard]] const Calibration& calibration() const { return calibration_; }
+  // Counts the calibration's replacements (set_calibration, a size model's fit): a reader
+  // that keeps a copy refreshes it when this changes.
+  [[nodiscard]] uint64_t calibration_changes() const { return calibration_changes_; }
   [[nodiscard]] const VisionConfig& config() const { return config_; }
   // With detector "slbp"; nullopt with "blobs".
   [[nodiscard]] const std::optional<HeadDetector>& head_detector() const { return heads_; }
@@ -131,6 +135,7 @@ private:
   [[nodiscard]] Status check_frame(const Frame& frame) const;
 
   Calibration calibration_;
+  uint64_t calibration_changes_ = 0;
   VisionConfig config_;
   cv::Size size_;
   CodebookModel background_;

@@ -96,6 +96,7 @@ private:
   bool learn_size_ = false;
   mutable std::mutex mutex_;  // guards latest_, stats_ and current_calibration_
   Calibration current_calibration_;
+  uint64_t calibration_changes_ = 0;  // of the pipeline's, when current_calibration_ was taken
   std::shared_ptr<const TrackSet> latest_;
   std::chrono::steady_clock::time_point published_;
   RunnerStats stats_;
