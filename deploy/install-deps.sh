@@ -2,7 +2,18 @@
 # Installs every Debian 12 package Throng needs, for every module (server, vision,
 # networking, client, tools, tests). Idempotent: packages already present are skipped,
 # so running it again costs a few seconds. This is the project's only install step.
+#
+#   --tests   also the learned head detector's training packages (PyTorch, ONNX, OpenCV's
+#             Python module): the tests train a small network; the server never needs them.
 set -euo pipefail
+
+with_tests=0
+for arg in "$@"; do
+  case "$arg" in
+    --tests) with_tests=1 ;;
+    *) echo "install-deps: unknown option $arg (known: --tests)" >&2; exit 2 ;;
+  esac
+done
 
 packages=(
   # toolchain
@@ -22,6 +33,10 @@ packages=(
   # fuzzing (libFuzzer comes with clang's runtime)
   clang libclang-rt-14-dev
 )
+if [ "$with_tests" -eq 1 ]; then
+  # training the head network (content/tools/train-head-cnn), CPU only, Debian's Python
+  packages+=(python3-torch python3-onnx python3-opencv python3-numpy)
+fi
 
 missing=()
 for p in "${packages[@]}"; do

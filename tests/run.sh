@@ -2,7 +2,9 @@
 # Builds and runs every test twice: a Release build with warnings as errors, then an
 # AddressSanitizer + UndefinedBehaviorSanitizer build, then a short libFuzzer run of the
 # protocol decoders. This is the README's test command
-# (after deploy/install-deps.sh) and what CI runs.
+# (after deploy/install-deps.sh --tests) and what CI runs. The sanitizer pass leaves out the
+# scores on real footage (tests named RealFootage*, CMakePresets.json): minutes of decoding
+# video under ASan for code the synthetic tests already run there.
 set -euo pipefail
 cd "$(dirname "$0")/.."
 

@@ -103,21 +103,31 @@ Result<Pipeline> Pipeline::create(Calibration calibration, VisionConfig config, 
     auto model = HeadModel::load(file);
     if (!model) return model.error();
     heads.emplace(std::move(*model), config.heads, config.blobs);
-  } else if (config.detector != "blobs") {
-    return Error{ErrorCode::BadInput,
-                 fmt::format("detector \"{}\" is not \"slbp\" or \"blobs\"", config.detector)};
   }
-  return Pipeline(std::move(calibration), std::move(config), size, std::move(heads));
+  std::optional<HeadCnn> cnn;
+  if (config.detector == "cnn") {
+    auto net = HeadCnn::load(
+        config.cnn_model.empty() ? default_head_cnn_path() : config.cnn_model, config.cnn);
+    if (!net) return net.error();
+    cnn.emplace(std::move(*net));
+  } else if (config.detector != "blobs" && config.detector != "slbp") {
+    return Error{ErrorCode::BadInput,
+                 fmt::format("detector \"{}\" is not \"slbp\", \"cnn\" or \"blobs\"",
+                             config.detector)};
+  }
+  return Pipeline(std::move(calibration), std::move(config), size, std::move(heads),
+                  std::move(cnn));
 }
 
 Pipeline::Pipeline(Calibration calibration, VisionConfig config, cv::Size size,
-                   std::optional<HeadDetector> heads)
+                   std::optional<HeadDetector> heads, std::optional<HeadCnn> cnn)
     : calibration_(std::move(calibration)),
       config_(std::move(config)),
       size_(size),
       background_(size, config_.codebook, config_.threads),
       tracker_(config_.tracker, calibration_),
       heads_(std::move(heads)),
+      cnn_(std::move(cnn)),
       raw_foreground_(size, CV_8UC1, cv::Scalar(0)),
       foreground_(size, CV_8UC1, cv::Scalar(0)),
       protect_(size, CV_8UC1, cv::Scalar(0)),
@@ -272,8 +282,14 @@ Result<const TrackSet*> Pipeline::process(const Frame& frame) {
   clean_foreground(raw_foreground_, config_.blobs, foreground_);
   if (size_learning_) update_size_model();
   const Clock::time_point t_clean = Clock::now();
-  detections_ = find_people(frame.image, foreground_, calibration_, config_.blobs,
-                            heads_ ? &*heads_ : nullptr, gray_);
+  if (cnn_) {
+    // Without a camera file the calibration is a guess until the size model holds.
+    const bool camera_known = !size_learning_ || size_fit_.has_value();
+    detections_ = cnn_->detect(frame.image, foreground_, calibration_, camera_known);
+  } else {
+    detections_ = find_people(frame.image, foreground_, calibration_, config_.blobs,
+                              heads_ ? &*heads_ : nullptr, gray_);
+  }
   const Clock::time_point t_detect = Clock::now();
   if (config_.tracker.appearance_weight_m > 0)
     for (Detection& d : detections_) describe_appearance(frame.image, foreground_, d, hsv_);
@@ -281,7 +297,9 @@ Result<const TrackSet*> Pipeline::process(const Frame& frame) {
   const TrackSet& set = tracker_.update(frame, detections_);
   times_.background = std::chrono::duration<double, std::milli>(t_bg - start).count();
   times_.blobs = std::chrono::duration<double, std::milli>(t_blobs - t_bg).count();
-  times_.heads = heads_ ? std::chrono::duration<double, std::milli>(t_detect - t_clean).count() : 0;
+  times_.heads = heads_ || cnn_
+                     ? std::chrono::duration<double, std::milli>(t_detect - t_clean).count()
+                     : 0;
   times_.tracking = ms_since(t_blobs);
   times_.total = ms_since(start);
   return &set;

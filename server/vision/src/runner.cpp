@@ -83,6 +83,12 @@ Result<std::unique_ptr<VisionRunner>> VisionRunner::start(RunnerOptions options)
     // Which copy of the shipped model a service uses (installed or the source tree's).
     spdlog::info("vision: {} head model {}", options.source, file.string());
   }
+  if (options.config.detector == "cnn") {
+    const auto file =
+        options.config.cnn_model.empty() ? default_head_cnn_path() : options.config.cnn_model;
+    if (auto net = HeadCnn::load(file, options.config.cnn); !net) return net.error();
+    spdlog::info("vision: {} head network {}", options.source, file.string());
+  }
   std::unique_ptr<VisionRunner> runner(
       new VisionRunner(std::move(options), std::move(calibration), std::move(source)));
   runner->learn_size_ = learn_size;

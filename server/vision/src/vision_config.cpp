@@ -147,6 +147,30 @@ void describe(HeadDetectorParams& p, F&& f) {
 }
 
 template <class F>
+void describe(HeadCnnParams& p, F&& f) {
+  f("threshold", p.threshold);
+  f("background_threshold", p.background_threshold);
+  f("target_head_px", p.target_head_px);
+  f("max_scale", p.max_scale);
+  f("max_input_pixels", p.max_input_pixels);
+  f("nms_fraction", p.nms_fraction);
+  f("head_diameter_m", p.head_diameter_m);
+  f("head_height_m", p.head_height_m);
+}
+
+// A section's "model": a non-empty file name.
+std::optional<Error> read_model(const json& section, const std::string& pointer,
+                                const std::string& origin, std::filesystem::path& out) {
+  if (!section.contains("model")) return std::nullopt;
+  if (!section["model"].is_string() || section["model"].get<std::string>().empty()) {
+    return Error{ErrorCode::BadInput,
+                 fmt::format("{}: {}/model: must be a file name", origin, pointer)};
+  }
+  out = section["model"].get<std::string>();
+  return std::nullopt;
+}
+
+template <class F>
 void describe(VisionConfig& c, F&& f) {
   f("detector", c.detector);
   f("threads", c.threads);
@@ -238,7 +262,8 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
   }
   VisionConfig config;
   const std::vector<std::string> sections{"codebook", "shadows", "size_model", "blobs",
-                                          "tracker",  "heads",   "description"};
+                                          "tracker",  "heads",   "cnn",
+                                          "description"};
   if (auto err = read_section(doc, config, "", origin, sections)) return *err;
   if (doc.contains("description") && !doc["description"].is_string()) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /description must be a string", origin)};
@@ -262,18 +287,20 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
   if (doc.contains("heads")) {
     const json& heads = doc["heads"];
     if (auto err = read_section(heads, config.heads, "/heads", origin, {"model"})) return *err;
-    if (heads.contains("model")) {
-      if (!heads["model"].is_string() || heads["model"].get<std::string>().empty()) {
-        return Error{ErrorCode::BadInput,
-                     fmt::format("{}: /heads/model: must be a file name", origin)};
-      }
-      config.head_model = heads["model"].get<std::string>();
-    }
+    if (auto err = read_model(heads, "/heads", origin, config.head_model)) return *err;
   }
-  if (config.detector != "slbp" && config.detector != "blobs") {
-    return Error{
-        ErrorCode::BadInput,
-        fmt::format("{}: /detector: \"{}\" is not \"slbp\" or \"blobs\"", origin, config.detector)};
+  if (doc.contains("cnn")) {
+    const json& cnn = doc["cnn"];
+    if (auto err = read_section(cnn, config.cnn, "/cnn", origin, {"model"})) return *err;
+    if (auto err = read_model(cnn, "/cnn", origin, config.cnn_model)) return *err;
+  }
+  if (config.detector != "slbp" && config.detector != "cnn" && config.detector != "blobs") {
+    return Error{ErrorCode::BadInput,
+                 fmt::format("{}: /detector: \"{}\" is not \"slbp\", \"cnn\" or \"blobs\"",
+                             origin, config.detector)};
+  }
+  if (Status ok = validate_head_cnn_params(config.cnn); !ok) {
+    return Error{ErrorCode::BadInput, fmt::format("{}: /cnn: {}", origin, ok.error().message)};
   }
   if (Status ok = validate_head_params(config.heads); !ok) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /heads: {}", origin, ok.error().message)};
@@ -317,6 +344,8 @@ Result<VisionConfig> load_vision_config(const std::filesystem::path& file) {
   // A model named in a config file is found next to it, wherever the program runs from.
   if (config && !config->head_model.empty() && config->head_model.is_relative())
     config->head_model = file.parent_path() / config->head_model;
+  if (config && !config->cnn_model.empty() && config->cnn_model.is_relative())
+    config->cnn_model = file.parent_path() / config->cnn_model;
   return config;
 }
 
@@ -330,6 +359,9 @@ std::string vision_config_json(const VisionConfig& config) {
   out["heads"] = write_section(config.heads);
   out["heads"]["model"] =
       (config.head_model.empty() ? default_head_model_path() : config.head_model).string();
+  out["cnn"] = write_section(config.cnn);
+  out["cnn"]["model"] =
+      (config.cnn_model.empty() ? default_head_cnn_path() : config.cnn_model).string();
   return out.dump(2);
 }
 

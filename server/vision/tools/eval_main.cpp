@@ -29,9 +29,12 @@ int main(int argc, char** argv) {
   app.add_option("--config", config_file, "Vision configuration JSON (content/vision/*.json)");
   app.add_option("--frames", options.frames, "Stop after this many frames (default: all)");
   app.add_option("--detector", detector,
-                 "Detector: slbp (the S-LBP/SVM head detector, default) or blobs (Vision I)")
-      ->check(CLI::IsMember({"slbp", "blobs"}));
-  app.add_option("--model", model, "Head detector model (default: content/models/head-slbp.json)");
+                 "Detector: slbp (the S-LBP/SVM head detector, default), cnn (the learned head "
+                 "detector) or blobs (foreground regions alone)")
+      ->check(CLI::IsMember({"slbp", "cnn", "blobs"}));
+  app.add_option("--model", model,
+                 "The detector's model (default: content/models/head-slbp.json for slbp, "
+                 "content/models/head-cnn.onnx for cnn)");
   app.add_option("--match", match, "Matching: auto, floor (0.3 m) or iou (>= 0.5)")
       ->check(CLI::IsMember({"auto", "floor", "iou"}));
   app.add_option("--max-distance", options.max_floor_distance_m, "Floor match gate, metres");
@@ -79,8 +82,9 @@ int main(int argc, char** argv) {
   }
   if (threads > 0) options.config.threads = threads;
   if (!detector.empty()) options.config.detector = detector;
-  if (!model.empty()) options.config.head_model = model;
-  if (!model.empty() && options.config.detector != "slbp")
+  if (!model.empty() && options.config.detector == "slbp") options.config.head_model = model;
+  if (!model.empty() && options.config.detector == "cnn") options.config.cnn_model = model;
+  if (!model.empty() && options.config.detector == "blobs")
     std::fprintf(stderr, "throng-eval: --model is not used with --detector %s\n",
                  options.config.detector.c_str());
   // OpenCV's own parallel loops (MOG2, KNN, morphology, optical flow) get the same number of

@@ -19,6 +19,7 @@
 #include "throng/vision/codebook.hpp"
 #include "throng/vision/error.hpp"
 #include "throng/vision/frame.hpp"
+#include "throng/vision/head_cnn.hpp"
 #include "throng/vision/head_detector.hpp"
 #include "throng/vision/shadows.hpp"
 #include "throng/vision/size_model.hpp"
@@ -36,11 +37,14 @@ struct VisionConfig {
   BlobParams blobs;
   TrackerParams tracker;
   // "slbp": the head-and-shoulders detector finds people inside the foreground regions
-  // (head_detector.hpp); "blobs": the regions' own centroids and splits (blobs.hpp), the
-  // fallback that needs no model.
+  // (head_detector.hpp); "cnn": the learned head detector looks at the whole frame, with the
+  // foreground as a prior (head_cnn.hpp); "blobs": the regions' own centroids and splits
+  // (blobs.hpp), the fallback that needs no model.
   std::string detector = "slbp";
   HeadDetectorParams heads;
   std::filesystem::path head_model;  // empty: the shipped model (default_head_model_path)
+  HeadCnnParams cnn;
+  std::filesystem::path cnn_model;  // empty: the shipped network (default_head_cnn_path)
   int threads = 1;                   // background model row bands
   // Boxes of confirmed tracks are kept out of the auxiliary codebook, so that a person who
   // stands still is not learnt as background (the seed's aim: "without absorbing people").
@@ -53,7 +57,7 @@ struct VisionConfig {
 };
 
 // JSON object with optional sections "codebook", "shadows", "size_model", "blobs", "tracker",
-// "heads" (with "model", a file name relative to the config file) and keys "detector", "threads",
+// "heads" and "cnn" (each with "model", a file name relative to the config file) and keys "detector", "threads",
 // "protect_tracks", "protect_margin_px", "protect_min_travel_m". Unknown keys and wrong types are
 // errors naming the JSON pointer; missing keys keep their defaults; values are range-checked by
 // each part.
@@ -79,8 +83,8 @@ std::vector<Detection> find_people(const cv::Mat& bgr, const cv::Mat& clean_mask
 
 class Pipeline {
 public:
-  // With detector "slbp" the model file is loaded here: a missing or corrupt file is an error
-  // naming it.
+  // With detector "slbp" or "cnn" the model file is loaded here: a missing or corrupt file is
+  // an error naming it.
   static Result<Pipeline> create(Calibration calibration, VisionConfig config, cv::Size size);
 
   // A frame of another size than the pipeline's is refused (BadFrame); the model is untouched.
@@ -125,12 +129,14 @@ public:
   // that keeps a copy refreshes it when this changes.
   [[nodiscard]] uint64_t calibration_changes() const { return calibration_changes_; }
   [[nodiscard]] const VisionConfig& config() const { return config_; }
-  // With detector "slbp"; nullopt with "blobs".
+  // With detector "slbp"; nullopt otherwise.
   [[nodiscard]] const std::optional<HeadDetector>& head_detector() const { return heads_; }
+  // With detector "cnn"; nullopt otherwise.
+  [[nodiscard]] const std::optional<HeadCnn>& head_cnn() const { return cnn_; }
 
 private:
   Pipeline(Calibration calibration, VisionConfig config, cv::Size size,
-           std::optional<HeadDetector> heads);
+           std::optional<HeadDetector> heads, std::optional<HeadCnn> cnn);
   void update_protect_mask();
   [[nodiscard]] Status check_frame(const Frame& frame) const;
 
@@ -141,6 +147,7 @@ private:
   CodebookModel background_;
   Tracker tracker_;
   std::optional<HeadDetector> heads_;
+  std::optional<HeadCnn> cnn_;
   cv::Mat gray_;
   cv::Mat raw_foreground_;
   cv::Mat foreground_;
