@@ -1,7 +1,9 @@
 # Part "synth" of the vision tests: the synthetic camera's options, determinism, ground truth
-# against its own masks and camera, perspective lean, illumination events, end of stream.
+# against its own masks and camera, perspective lean, illumination events, end of stream; the
+# head points of the exported training data.
 throng_test(throng_vision_synth_tests LABEL unit
   SOURCES unit/vision_synth_options_test.cpp unit/vision_synth_source_test.cpp
+          unit/vision_synthetic_export_test.cpp
   LIBS throng::vision)
 
 if(THRONG_BUILD_BENCHMARKS)

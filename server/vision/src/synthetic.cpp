@@ -41,6 +41,7 @@ struct SyntheticSource::Impl {
   std::vector<size_t> order;
   std::vector<int> counts;
   std::vector<cv::Vec4d> full_box;
+  std::vector<size_t> head_prim;             // per person: index into prims of its head
   std::vector<synth::ShadowSprite> shadows;  // per person slot, made when its id changes
   std::vector<uint32_t> shadow_ids;
   Rng frame_rng;
@@ -66,6 +67,40 @@ Camera make_camera(const SyntheticConfig& c) {
     cam.cos_tilt = std::cos(c.tilt_deg * M_PI / 180);
   }
   return cam;
+}
+
+// The area of an ellipsoid's image, as the diameter of a circle of that area (pixels): the
+// outline of a quadric under a pinhole is a conic, its dual the camera's projection of the dual
+// quadric (Hartley and Zisserman, Multiple View Geometry, 2nd ed., eq. 8.5). 0 where the
+// ellipsoid reaches behind the camera's plane (no closed outline).
+double ellipsoid_image_diameter(const Camera& cam, const Ellipsoid& e) {
+  // P = K [R | -R C], R's rows the camera's axes in the floor frame.
+  const cv::Vec3d rows[3] = {{1, 0, 0}, cam.down(), cam.axis()};
+  const cv::Vec3d c(cam.cx, cam.cy, cam.height);
+  cv::Matx34d rt;
+  for (int i = 0; i < 3; ++i) {
+    for (int k = 0; k < 3; ++k) rt(i, k) = rows[i][k];
+    rt(i, 3) = -rows[i].dot(c);
+  }
+  const cv::Matx33d k(cam.focal, 0, cam.u0, 0, cam.focal, cam.v0, 0, 0, 1);
+  // Q* = H diag(1, 1, 1, -1) H^T with H the unit sphere's map onto the ellipsoid.
+  cv::Matx44d h = cv::Matx44d::zeros();
+  for (int i = 0; i < 3; ++i) {
+    for (int r = 0; r < 3; ++r) h(r, i) = e.axis[i][r] * e.semi[i];
+    h(i, 3) = e.centre[i];
+  }
+  h(3, 3) = 1;
+  const cv::Matx44d q = h * cv::Matx44d(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0, 0, 0, 0, -1) * h.t();
+  const cv::Matx34d p = k * rt;
+  cv::Matx33d dual = p * q * p.t();
+  if (!(dual(2, 2) < 0)) return 0;
+  dual *= -1 / dual(2, 2);
+  // Normalised, the dual of the ellipse (x - x0)^T S^-1 (x - x0) = 1 is
+  // [[S - x0 x0^T, -x0], [-x0^T, -1]]; its area is pi sqrt(det S).
+  const double x0 = -dual(0, 2), y0 = -dual(1, 2);
+  const double sxx = dual(0, 0) + x0 * x0, syy = dual(1, 1) + y0 * y0, sxy = dual(0, 1) + x0 * y0;
+  const double det = sxx * syy - sxy * sxy;
+  return det > 0 ? 2 * std::pow(det, 0.25) : 0;
 }
 
 Light make_light(const SyntheticConfig& c) {
@@ -131,9 +166,14 @@ void SyntheticSource::Impl::render(cv::Mat& image) {
   }
 
   prims.clear();
-  for (size_t i = 0; i < n; ++i)
-    if (world.active(i))
-      synth::body_ellipsoids(people[i], cam, static_cast<uint16_t>(i + 1), prims);
+  head_prim.assign(n, std::numeric_limits<size_t>::max());
+  for (size_t i = 0; i < n; ++i) {
+    if (!world.active(i)) continue;
+    const size_t first = prims.size();
+    synth::body_ellipsoids(people[i], cam, static_cast<uint16_t>(i + 1), prims);
+    for (size_t k = first; k < prims.size(); ++k)
+      if (prims[k].part == synth::Part::Head) head_prim[i] = k;
+  }
   // Farthest first (looking straight down: lowest first): the depth test decides what shows;
   // the order only matters for anti-aliased edges, which blend over what is already drawn.
   order.resize(prims.size());
@@ -190,6 +230,13 @@ void SyntheticSource::Impl::render(cv::Mat& image) {
     const cv::Point2d head = cam.project(p.pos.x, p.pos.y, p.look.height);
     g.head_image = cv::Point2f(static_cast<float>(head.x), static_cast<float>(head.y));
     g.height_m = static_cast<float>(p.look.height);
+    if (head_prim[i] < prims.size()) {
+      // The ellipsoid as drawn, so the point follows whatever the body model does with it.
+      const Ellipsoid& e = prims[head_prim[i]];
+      const cv::Point2d hc = cam.project(e.centre[0], e.centre[1], e.centre[2]);
+      g.head_centre = cv::Point2f(static_cast<float>(hc.x), static_cast<float>(hc.y));
+      g.head_diameter_px = static_cast<float>(ellipsoid_image_diameter(cam, e));
+    }
     const cv::Vec4i& hb = canvas.hit_box[i];
     if (hb[2] >= hb[0]) {
       g.box =

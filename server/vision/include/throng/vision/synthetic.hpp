@@ -131,6 +131,12 @@ struct GroundTruthPerson {
   bool visible = false;    // at least one pixel of the person in the image (after occlusion)
   float visibility = 0;    // fraction of the unclipped box inside the image, 0..1
   float height_m = 0;      // the person's height (the top of the head above the floor)
+  // The centre of the head (the head ellipsoid's centre, half a head below the top) in the
+  // image, pixels (may lie outside it). Drawn even where another person hides it.
+  cv::Point2f head_centre;
+  // The head's apparent size: the diameter of the circle with the area of the head's
+  // silhouette in the image (the head ellipsoid as projected, no hair, hat brim or neck), pixels.
+  float head_diameter_px = 0;
 };
 
 class SyntheticSource final : public FrameSource {
