@@ -1,7 +1,9 @@
 #!/usr/bin/env bash
 # The vision stage on the real clips of ../shared/data against content/eval's hand labels, as
-# docs/vision.md reports them: throng-eval --prime 100 --gt-points, no camera file, full and
-# validation frames. usage: tests/bench/real_footage.sh [build/ci] [extra throng-eval flags]
+# docs/vision.md reports them: throng-eval --prime 100 --gt-points, no camera file, on every
+# labelled frame, the validation frames (every other one) and the held-out frames (the last
+# third, which the learned detector never trained on).
+# usage: tests/bench/real_footage.sh [build/ci] [extra throng-eval flags, e.g. --detector cnn]
 set -euo pipefail
 cd "$(dirname "$0")/../.."
 build=${1:-build/ci}
@@ -10,7 +12,7 @@ extra=("$@")
 eval_exe="$build/server/vision/throng-eval"
 data=${THRONG_SHARED_DATA:-../shared/data}
 run() {  # name source labels
-  for set in "$3" "${3%.csv}.validation.csv"; do
+  for set in "$3" "${3%.csv}.validation.csv" "${3%.csv}.heldout.csv"; do
     "$eval_exe" --source "$2" --prime 100 --gt-points "content/eval/$set" --json "${extra[@]}" 2>/dev/null |
       python3 -c "import json,sys; j=json.load(sys.stdin); print('%-10s %-34s f1 %.3f  precision %.3f  recall %.3f  count_mae %.2f  mean %.1f  frames %d  ms %.1f' % ('$1', '$set', j['point_f1'], j['point_precision'], j['point_recall'], j['count_mae'], j['mean_certain_labels'], j['labelled_frames'], j['ms_per_frame_median']))"
   done

@@ -26,6 +26,8 @@ struct Clip {
   const char* name;
   const char* video;   // under data_dir()
   const char* labels;  // under content/eval
+  const char* detector;
+  int labelled_frames;
   double min_f1;
   double max_count_mae;
 };
@@ -42,25 +44,35 @@ TEST_P(RealFootage, HeadPointsHoldTheirMeasuredFloor) {
   options.source = "file:" + video.string();
   options.prime = 100;
   options.gt_points = fs::path(THRONG_SOURCE_DIR) / "content" / "eval" / clip.labels;
+  options.config.detector = clip.detector;
   auto report = tv::evaluate(options);
   ASSERT_TRUE(report) << report.error().message;
   ASSERT_TRUE(report->points.has_value());
   const tv::PointScore& p = *report->points;
-  EXPECT_EQ(p.labelled_frames, 15 + (std::string(clip.name) == "plaza" ? 8 : 0));
+  EXPECT_EQ(p.labelled_frames, clip.labelled_frames);
   EXPECT_GE(p.f1, clip.min_f1) << clip.name << ": precision " << p.precision << " recall "
                                << p.recall;
   EXPECT_LE(p.count_mae, clip.max_count_mae) << clip.name;
 }
 
-// Floors a little under the figures measured (docs/vision.md): plaza 0.72 / 9.7, shopping
-// street 0.73 / 1.3, zebra crossing 0.24 / 0.3.
+// Floors a little under the figures measured (docs/vision.md). The S-LBP detector on every
+// labelled frame: plaza 0.72 / 9.7, shopping street 0.73 / 1.3, zebra crossing 0.24 / 0.3. The
+// learned detector on the held-out frames only (the last third of each clip's labels, never
+// trained on): PLAZA_CNN.
 INSTANTIATE_TEST_SUITE_P(Clips, RealFootage,
                          ::testing::Values(Clip{"plaza", "plaza-overhead/plaza-first170.mp4",
-                                                "plaza-first170.csv", 0.66, 12},
+                                                "plaza-first170.csv", "slbp", 23, 0.66, 12},
                                            Clip{"shopping", "street-overhead/shopping-street.mp4",
-                                                "shopping-street.csv", 0.66, 4.5},
+                                                "shopping-street.csv", "slbp", 15, 0.66, 4.5},
                                            Clip{"zebra", "street-overhead/zebra-crossing.mp4",
-                                                "zebra-crossing.csv", 0.21, 5}),
+                                                "zebra-crossing.csv", "slbp", 15, 0.21, 5},
+                                           Clip{"plaza_cnn", "plaza-overhead/plaza-first170.mp4",
+                                                "plaza-first170.heldout.csv", "cnn", 8, 0.5, 20},
+                                           Clip{"shopping_cnn",
+                                                "street-overhead/shopping-street.mp4",
+                                                "shopping-street.heldout.csv", "cnn", 5, 0.5, 20},
+                                           Clip{"zebra_cnn", "street-overhead/zebra-crossing.mp4",
+                                                "zebra-crossing.heldout.csv", "cnn", 5, 0.5, 20}),
                          [](const ::testing::TestParamInfo<Clip>& clip_info) {
                            return std::string(clip_info.param.name);
                          });

@@ -133,8 +133,8 @@ def load_real(manifest, data_root, part):
 @dataclass
 class Augment:
     crop: int = 192
-    head_px_min: float = 4.5  # a head's diameter at the network's input, log-uniform
-    head_px_max: float = 20.0
+    head_px_min: float = 4.0  # a head's diameter at the network's input, log-uniform
+    head_px_max: float = 24.0
     photometric: bool = True
 
 

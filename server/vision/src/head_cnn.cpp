@@ -13,10 +13,12 @@ namespace throng::vision {
 
 namespace {
 
-constexpr int kStride = 4;      // output cell, input pixels
+constexpr int kStride = 4;        // output cell, input pixels
 constexpr int kPadMultiple = 16;  // the network's total stride
 
-bool in_range(float v, float lo, float hi) { return v >= lo && v <= hi; }
+bool in_range(float v, float lo, float hi) {
+  return v >= lo && v <= hi;
+}
 
 // Sub-cell offset of a peak along one axis: the vertex of the parabola through (-1, a),
 // (0, b), (1, c), when b is a strict maximum.
@@ -52,8 +54,7 @@ Status validate_head_cnn_params(const HeadCnnParams& p) {
     return Error{ErrorCode::BadInput,
                  fmt::format("max_input_pixels {} under 4096", p.max_input_pixels)};
   if (!in_range(p.nms_fraction, 0, 3))
-    return Error{ErrorCode::BadInput,
-                 fmt::format("nms_fraction {} not in [0, 3]", p.nms_fraction)};
+    return Error{ErrorCode::BadInput, fmt::format("nms_fraction {} not in [0, 3]", p.nms_fraction)};
   if (!(p.head_diameter_m > 0 && p.head_diameter_m <= 1))
     return Error{ErrorCode::BadInput,
                  fmt::format("head_diameter_m {} not in (0, 1]", p.head_diameter_m)};
@@ -89,16 +90,15 @@ Result<HeadCnn> HeadCnn::load(const std::filesystem::path& file, HeadCnnParams p
   if (Status ok = validate_head_cnn_params(params); !ok) return ok.error();
   std::error_code ec;
   if (!std::filesystem::is_regular_file(file, ec)) {
-    return Error{ErrorCode::NotFound,
-                 fmt::format("head network {}: no such file", file.string())};
+    return Error{ErrorCode::NotFound, fmt::format("head network {}: no such file", file.string())};
   }
   cv::dnn::Net net;
   try {
     net = cv::dnn::readNetFromONNX(file.string());
   } catch (const cv::Exception& e) {
-    return Error{ErrorCode::BadInput,
-                 fmt::format("head network {}: not a network OpenCV can read: {}", file.string(),
-                             e.msg)};
+    return Error{
+        ErrorCode::BadInput,
+        fmt::format("head network {}: not a network OpenCV can read: {}", file.string(), e.msg)};
   }
   if (net.empty()) {
     return Error{ErrorCode::BadInput,
@@ -112,9 +112,9 @@ Result<HeadCnn> HeadCnn::load(const std::filesystem::path& file, HeadCnnParams p
   try {
     out = cnn.forward(head_cnn_input(cv::Mat(64, 96, CV_8UC3, cv::Scalar::all(128))));
   } catch (const cv::Exception& e) {
-    return Error{ErrorCode::BadInput,
-                 fmt::format("head network {}: does not run on a 96x64 image: {}", file.string(),
-                             e.msg)};
+    return Error{
+        ErrorCode::BadInput,
+        fmt::format("head network {}: does not run on a 96x64 image: {}", file.string(), e.msg)};
   }
   if (out.dims != 4 || out.size[0] != 1 || out.size[1] != 2 || out.size[2] != 64 / kStride ||
       out.size[3] != 96 / kStride) {
@@ -181,10 +181,9 @@ std::vector<Detection> HeadCnn::detect(const cv::Mat& bgr, const cv::Mat& clean_
     for (int x = 0; x < cols; ++x) {
       if (h[x] < params_.threshold || h[x] < p[x]) continue;
       const float dx = x > 0 && x < cols - 1 ? parabola_offset(h[x - 1], h[x], h[x + 1]) : 0.f;
-      const float dy = y > 0 && y < rows - 1
-                           ? parabola_offset(heat.at<float>(y - 1, x), h[x],
-                                             heat.at<float>(y + 1, x))
-                           : 0.f;
+      const float dy = y > 0 && y < rows - 1 ? parabola_offset(heat.at<float>(y - 1, x), h[x],
+                                                               heat.at<float>(y + 1, x))
+                                             : 0.f;
       const double ix = (x + static_cast<double>(dx)) * kStride + 0.5 * (kStride - 1);
       const double iy = (y + static_cast<double>(dy)) * kStride + 0.5 * (kStride - 1);
       if (ix >= input.width || iy >= input.height) continue;  // on the padding
@@ -207,9 +206,9 @@ std::vector<Detection> HeadCnn::detect(const cv::Mat& bgr, const cv::Mat& clean_
     });
     if (duplicate) continue;
     const float r = 0.5f * peak.diameter_px;
-    const cv::Rect head_box(cv::Point(static_cast<int>(peak.image.x - r),
-                                      static_cast<int>(peak.image.y - r)),
-                            cv::Size(static_cast<int>(2 * r) + 1, static_cast<int>(2 * r) + 1));
+    const cv::Rect head_box(
+        cv::Point(static_cast<int>(peak.image.x - r), static_cast<int>(peak.image.y - r)),
+        cv::Size(static_cast<int>(2 * r) + 1, static_cast<int>(2 * r) + 1));
     if (peak.score < params_.background_threshold && foreground_share(clean_mask, head_box) == 0)
       continue;
     kept.push_back(peak);

@@ -106,14 +106,14 @@ Result<Pipeline> Pipeline::create(Calibration calibration, VisionConfig config, 
   }
   std::optional<HeadCnn> cnn;
   if (config.detector == "cnn") {
-    auto net = HeadCnn::load(
-        config.cnn_model.empty() ? default_head_cnn_path() : config.cnn_model, config.cnn);
+    auto net = HeadCnn::load(config.cnn_model.empty() ? default_head_cnn_path() : config.cnn_model,
+                             config.cnn);
     if (!net) return net.error();
     cnn.emplace(std::move(*net));
   } else if (config.detector != "blobs" && config.detector != "slbp") {
-    return Error{ErrorCode::BadInput,
-                 fmt::format("detector \"{}\" is not \"slbp\", \"cnn\" or \"blobs\"",
-                             config.detector)};
+    return Error{
+        ErrorCode::BadInput,
+        fmt::format("detector \"{}\" is not \"slbp\", \"cnn\" or \"blobs\"", config.detector)};
   }
   return Pipeline(std::move(calibration), std::move(config), size, std::move(heads),
                   std::move(cnn));
@@ -297,9 +297,8 @@ Result<const TrackSet*> Pipeline::process(const Frame& frame) {
   const TrackSet& set = tracker_.update(frame, detections_);
   times_.background = std::chrono::duration<double, std::milli>(t_bg - start).count();
   times_.blobs = std::chrono::duration<double, std::milli>(t_blobs - t_bg).count();
-  times_.heads = heads_ || cnn_
-                     ? std::chrono::duration<double, std::milli>(t_detect - t_clean).count()
-                     : 0;
+  times_.heads =
+      heads_ || cnn_ ? std::chrono::duration<double, std::milli>(t_detect - t_clean).count() : 0;
   times_.tracking = ms_since(t_blobs);
   times_.total = ms_since(start);
   return &set;

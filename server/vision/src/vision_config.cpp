@@ -262,8 +262,7 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
   }
   VisionConfig config;
   const std::vector<std::string> sections{"codebook", "shadows", "size_model", "blobs",
-                                          "tracker",  "heads",   "cnn",
-                                          "description"};
+                                          "tracker",  "heads",   "cnn",        "description"};
   if (auto err = read_section(doc, config, "", origin, sections)) return *err;
   if (doc.contains("description") && !doc["description"].is_string()) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /description must be a string", origin)};
@@ -296,8 +295,8 @@ Result<VisionConfig> parse_vision_config(const std::string& json_text, const std
   }
   if (config.detector != "slbp" && config.detector != "cnn" && config.detector != "blobs") {
     return Error{ErrorCode::BadInput,
-                 fmt::format("{}: /detector: \"{}\" is not \"slbp\", \"cnn\" or \"blobs\"",
-                             origin, config.detector)};
+                 fmt::format("{}: /detector: \"{}\" is not \"slbp\", \"cnn\" or \"blobs\"", origin,
+                             config.detector)};
   }
   if (Status ok = validate_head_cnn_params(config.cnn); !ok) {
     return Error{ErrorCode::BadInput, fmt::format("{}: /cnn: {}", origin, ok.error().message)};

@@ -41,9 +41,9 @@ struct HeadCnnParams {
   int max_input_pixels = 640 * 368;   // the network's input never exceeds this, >= 4096
   // Peaks closer than this fraction of the larger of their two heads are one head: a large
   // head spans several cells.
-  float nms_fraction = 0.7f;  // [0, 3]
-  float head_diameter_m = 0.2f;  // for the head's size in the image from the camera, (0, 1]
-  float head_height_m = 1.6f;    // of a head's centre above the floor, (0, 3)
+  float nms_fraction = 0.7f;      // [0, 3]
+  float head_diameter_m = 0.18f;  // seen from above (an equal-area disc), for the scale, (0, 1]
+  float head_height_m = 1.6f;     // of a head's centre above the floor, (0, 3)
 };
 [[nodiscard]] Status validate_head_cnn_params(const HeadCnnParams& params);
 
@@ -68,8 +68,7 @@ public:
   cv::Mat forward(const cv::Mat& blob);
 
   // The frame scale detect() uses for a frame of `size` (for the speed figures and logs).
-  [[nodiscard]] double scale_for(cv::Size size, const Calibration& calib,
-                                 bool camera_known) const;
+  [[nodiscard]] double scale_for(cv::Size size, const Calibration& calib, bool camera_known) const;
   // The input size (padded) of the last detect().
   [[nodiscard]] cv::Size last_input() const { return last_input_; }
   [[nodiscard]] const HeadCnnParams& params() const { return params_; }

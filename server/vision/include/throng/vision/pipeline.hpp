@@ -45,7 +45,7 @@ struct VisionConfig {
   std::filesystem::path head_model;  // empty: the shipped model (default_head_model_path)
   HeadCnnParams cnn;
   std::filesystem::path cnn_model;  // empty: the shipped network (default_head_cnn_path)
-  int threads = 1;                   // background model row bands
+  int threads = 1;                  // background model row bands
   // Boxes of confirmed tracks are kept out of the auxiliary codebook, so that a person who
   // stands still is not learnt as background (the seed's aim: "without absorbing people").
   bool protect_tracks = true;
@@ -57,10 +57,10 @@ struct VisionConfig {
 };
 
 // JSON object with optional sections "codebook", "shadows", "size_model", "blobs", "tracker",
-// "heads" and "cnn" (each with "model", a file name relative to the config file) and keys "detector", "threads",
-// "protect_tracks", "protect_margin_px", "protect_min_travel_m". Unknown keys and wrong types are
-// errors naming the JSON pointer; missing keys keep their defaults; values are range-checked by
-// each part.
+// "heads" and "cnn" (each with "model", a file name relative to the config file) and keys
+// "detector", "threads", "protect_tracks", "protect_margin_px", "protect_min_travel_m". Unknown
+// keys and wrong types are errors naming the JSON pointer; missing keys keep their defaults; values
+// are range-checked by each part.
 Result<VisionConfig> parse_vision_config(const std::string& json_text, const std::string& origin);
 Result<VisionConfig> load_vision_config(const std::filesystem::path& file);
 std::string vision_config_json(const VisionConfig& config);  // every key, for --print-config
