@@ -6,13 +6,7 @@ throng_test(throng_ops_unit_tests LABEL unit
   LIBS throng::ops)
 throng_test(throng_ops_tests LABEL integration
   SOURCES integration/ops_http_test.cpp integration/ops_server_metrics_test.cpp
-          ${PROJECT_SOURCE_DIR}/server/app/metrics_runtime.cpp
-  LIBS throng::ops throng::net spdlog::spdlog CLI11::CLI11)
-# metrics_runtime.hpp reads vision::RunnerStats, a plain struct: the vision headers (and
-# OpenCV's, which they include) suffice, without building the vision library.
-target_include_directories(throng_ops_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/app
-                           ${PROJECT_SOURCE_DIR}/server/vision/include)
-target_include_directories(throng_ops_tests SYSTEM PRIVATE ${OpenCV_INCLUDE_DIRS})
+  LIBS throng_server_app)
 # GCC 12 with the sanitizers reports -Wmaybe-uninitialized inside Beast's response parser
 # (a boost::optional in basic_parser.hpp), a known false positive in the clients' code here.
 if(CMAKE_CXX_COMPILER_ID STREQUAL "GNU")

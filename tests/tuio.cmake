@@ -19,15 +19,11 @@ throng_test(throng_tuio_input_tests LABEL integration
 target_compile_definitions(throng_tuio_input_tests PRIVATE
   THRONG_SERVER_EXE="$<TARGET_FILE:throng-server>")
 add_dependencies(throng_tuio_input_tests throng-server)
-# throng-server's own TUIO part (server/app/tuio_runtime.cpp, compiled in): the scene's "tuio"
-# section and the director's events as show control.
+# throng-server's own TUIO part (tuio_runtime.cpp in the throng_server_app library): the
+# scene's "tuio" section and the director's events as show control.
 throng_test(throng_tuio_app_tests LABEL unit
-  SOURCES unit/tuio_runtime_test.cpp ${PROJECT_SOURCE_DIR}/server/app/tuio_runtime.cpp
-          ${PROJECT_SOURCE_DIR}/server/app/tuio_input.cpp
-  LIBS throng::tuio throng::director throng::scene throng::net throng::ops throng::fusion spdlog::spdlog
-       CLI11::CLI11
-       nlohmann_json::nlohmann_json PkgConfig::LIBLO)
-target_include_directories(throng_tuio_app_tests PRIVATE ${PROJECT_SOURCE_DIR}/server/app)
+  SOURCES unit/tuio_runtime_test.cpp
+  LIBS throng_server_app PkgConfig::LIBLO)
 
 # libFuzzer target for the strict OSC reader and the TUIO input decoder (tests/fuzz/smoke.sh).
 if(THRONG_FUZZ AND CMAKE_CXX_COMPILER_ID STREQUAL "Clang")

@@ -421,6 +421,23 @@ TEST_F(ServerCliTest, BadCameraExitsWith5AndSaysWhy) {
   ASSERT_TRUE(exited_with(missing_model, 5));
   EXPECT_NE(missing_model.output.find("no-such-model.json"), std::string::npos)
       << missing_model.output;
+
+  // The same for the learned detector's network, missing or not a network.
+  const fs::path no_net = write_file(
+      "vision_no_net.json", R"({"detector": "cnn", "cnn": {"model": "no-such-net.onnx"}})");
+  const RunResult missing_net =
+      run({"--camera", "synthetic:people=2", "--vision-config", no_net.string(), "--no-net",
+           "--ticks", "10", "--as-fast-as-possible"});
+  ASSERT_TRUE(exited_with(missing_net, 5));
+  EXPECT_NE(missing_net.output.find("no-such-net.onnx"), std::string::npos) << missing_net.output;
+  write_file("junk-net.onnx", "not a network");
+  const fs::path junk_net = write_file(
+      "vision_junk_net.json", R"({"detector": "cnn", "cnn": {"model": "junk-net.onnx"}})");
+  const RunResult bad_net =
+      run({"--camera", "synthetic:people=2", "--vision-config", junk_net.string(), "--no-net",
+           "--ticks", "10", "--as-fast-as-possible"});
+  ASSERT_TRUE(exited_with(bad_net, 5));
+  EXPECT_NE(bad_net.output.find("junk-net.onnx"), std::string::npos) << bad_net.output;
 }
 
 TEST_F(ServerCliTest, NoVisionRunsWithoutCameras) {
