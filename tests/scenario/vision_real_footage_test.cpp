@@ -58,7 +58,7 @@ TEST_P(RealFootage, HeadPointsHoldTheirMeasuredFloor) {
 // Floors a little under the figures measured (docs/vision.md). The S-LBP detector on every
 // labelled frame: plaza 0.72 / 9.7, shopping street 0.73 / 1.3, zebra crossing 0.24 / 0.3. The
 // learned detector on the held-out frames only (the last third of each clip's labels, never
-// trained on): PLAZA_CNN.
+// trained on): plaza 0.977 / 0.1, shopping street 0.776 / 3.8, zebra crossing 0.820 / 1.6.
 INSTANTIATE_TEST_SUITE_P(Clips, RealFootage,
                          ::testing::Values(Clip{"plaza", "plaza-overhead/plaza-first170.mp4",
                                                 "plaza-first170.csv", "slbp", 23, 0.66, 12},
@@ -67,12 +67,12 @@ INSTANTIATE_TEST_SUITE_P(Clips, RealFootage,
                                            Clip{"zebra", "street-overhead/zebra-crossing.mp4",
                                                 "zebra-crossing.csv", "slbp", 15, 0.21, 5},
                                            Clip{"plaza_cnn", "plaza-overhead/plaza-first170.mp4",
-                                                "plaza-first170.heldout.csv", "cnn", 8, 0.5, 20},
+                                                "plaza-first170.heldout.csv", "cnn", 8, 0.93, 1.5},
                                            Clip{"shopping_cnn",
                                                 "street-overhead/shopping-street.mp4",
-                                                "shopping-street.heldout.csv", "cnn", 5, 0.5, 20},
+                                                "shopping-street.heldout.csv", "cnn", 5, 0.72, 5},
                                            Clip{"zebra_cnn", "street-overhead/zebra-crossing.mp4",
-                                                "zebra-crossing.heldout.csv", "cnn", 5, 0.5, 20}),
+                                                "zebra-crossing.heldout.csv", "cnn", 5, 0.75, 4}),
                          [](const ::testing::TestParamInfo<Clip>& clip_info) {
                            return std::string(clip_info.param.name);
                          });

@@ -319,6 +319,41 @@ TEST(VisionTracker, SpuriousDetectionIsNeverConfirmed) {
   EXPECT_EQ(tracker.tracks_started(), 2u);
 }
 
+TEST(VisionTracker, DoubtfulDetectionsKeepATrackButStartNone) {
+  // birth_min_score 0.5: a disc first seen at score 0.9 then only at 0.3 stays one confirmed
+  // track; a second disc only ever seen at 0.3 never gets one. With 0 both are tracks.
+  for (const double min_score : {0.5, 0.0}) {
+    Scene scene(6);
+    const std::vector<Disc> discs{{{1.0, 1.0}, {0.6, 0.2}, 41}, {{4.5, 3.0}, {-0.5, 0.1}, 42}};
+    tv::TrackerParams params;
+    params.birth_min_score = min_score;
+    tv::Tracker tracker(params, scale_calibration());
+    const double dt = 1.0 / 30;
+    const tv::TrackSet* last = nullptr;
+    for (int f = 0; f < 45; ++f) {
+      const double t = f * dt;
+      std::vector<tv::Detection> dets{scene.detect(discs[0], t), scene.detect(discs[1], t)};
+      if (f >= 5) dets[0].score = 0.3f;
+      dets[1].score = 0.3f;
+      last = &tracker.update({scene.render(discs, t), f, t}, dets);
+    }
+    const tv::Track* first = nearest_confirmed(*last, discs[0].at(44 * dt));
+    const tv::Track* second = nearest_confirmed(*last, discs[1].at(44 * dt));
+    ASSERT_NE(first, nullptr) << "birth_min_score " << min_score;
+    EXPECT_EQ(first->id, 1u);
+    if (min_score > 0) {
+      EXPECT_EQ(second, nullptr);
+      EXPECT_EQ(tracker.tracks_started(), 1u);
+    } else {
+      EXPECT_NE(second, nullptr);
+      EXPECT_EQ(tracker.tracks_started(), 2u);
+    }
+  }
+  tv::TrackerParams bad;
+  bad.birth_min_score = 1.5;
+  EXPECT_FALSE(tv::Tracker::validate(bad));
+}
+
 TEST(VisionTracker, LeavingTargetIsLostThenDeleted) {
   Scene scene(5);
   const std::vector<Disc> discs{{{4.5, 2.0}, {1.5, 0.0}, 41}};

@@ -330,6 +330,7 @@ void Tracker::finish(const Frame& frame, const std::vector<Detection>& detection
   for (size_t j = 0; j < detections.size(); ++j) {
     const Detection& d = detections[j];
     if (det_track[j] >= 0 || !finite(d.floor) || !finite(d.image_point)) continue;
+    if (d.score < params_.birth_min_score) continue;
     const bool crowded = std::any_of(live_.begin(), live_.end(), [&](const Internal& t) {
       return dist(position(t.x), d.floor) < params_.birth_separation_m;
     });
@@ -436,6 +437,7 @@ Status Tracker::validate(const TrackerParams& p) {
   if (!in(p.lk_gate_m, 0, 20)) return bad("lk_gate_m must be in [0, 20]");
   if (!in(p.lk_capture_m, 0, 20)) return bad("lk_capture_m must be in [0, 20]");
   if (!in(p.birth_separation_m, 0, 20)) return bad("birth_separation_m must be in [0, 20]");
+  if (!in(p.birth_min_score, 0, 1)) return bad("birth_min_score must be in [0, 1]");
   if (p.hits_to_confirm < 1 || p.hits_to_confirm > 1000)
     return bad("hits_to_confirm must be in [1, 1000]");
   if (p.tentative_misses_to_delete < 1 || p.tentative_misses_to_delete > 1000)

@@ -89,6 +89,7 @@ void describe(TrackerParams& p, F&& f) {
   f("lk_gate_m", p.lk_gate_m);
   f("lk_capture_m", p.lk_capture_m);
   f("birth_separation_m", p.birth_separation_m);
+  f("birth_min_score", p.birth_min_score);
   f("hits_to_confirm", p.hits_to_confirm);
   f("tentative_misses_to_delete", p.tentative_misses_to_delete);
   f("misses_to_lose", p.misses_to_lose);

@@ -55,6 +55,11 @@ struct TrackerParams {
   double lk_capture_m = 0.25;             // LK point this close to another, matched track: not used
                                           // (it slid onto the person in front), metres
   double birth_separation_m = 0.35;  // no new track within this of an existing live one, metres
+  // A detection scoring under this keeps a track alive but starts none: a detector can then
+  // report its doubtful finds too, and a person it is sure of once is followed through the
+  // frames where it is less sure (Zhang et al. 2022, ByteTrack, Sec. 3). 0: every detection
+  // may start a track. [0, 1]
+  double birth_min_score = 0;
 
   // Appearance (colour histograms of detections): in the assignment a pair costs its floor
   // distance plus appearance_weight_m * (1 - Bhattacharyya coefficient) between the track's
