@@ -179,7 +179,8 @@ std::vector<Detection> HeadCnn::detect(const cv::Mat& bgr, const cv::Mat& clean_
     const float* h = heat.ptr<float>(y);
     const float* p = pooled.ptr<float>(y);
     for (int x = 0; x < cols; ++x) {
-      if (h[x] < params_.threshold || h[x] < p[x]) continue;
+      // Written so that a NaN (a damaged network) is never a peak.
+      if (!(h[x] >= params_.threshold) || h[x] < p[x]) continue;
       const float dx = x > 0 && x < cols - 1 ? parabola_offset(h[x - 1], h[x], h[x + 1]) : 0.f;
       const float dy = y > 0 && y < rows - 1 ? parabola_offset(heat.at<float>(y - 1, x), h[x],
                                                                heat.at<float>(y + 1, x))
@@ -187,7 +188,9 @@ std::vector<Detection> HeadCnn::detect(const cv::Mat& bgr, const cv::Mat& clean_
       const double ix = (x + static_cast<double>(dx)) * kStride + 0.5 * (kStride - 1);
       const double iy = (y + static_cast<double>(dy)) * kStride + 0.5 * (kStride - 1);
       if (ix >= input.width || iy >= input.height) continue;  // on the padding
-      const double diameter = std::exp2(std::clamp(size_map.at<float>(y, x), 1.f, 8.f));
+      const float log_size = size_map.at<float>(y, x);
+      const double diameter =
+          std::exp2(std::isfinite(log_size) ? std::clamp(log_size, 1.f, 8.f) : 3.f);
       peaks.push_back({cv::Point2f(static_cast<float>(ix / sx), static_cast<float>(iy / sy)),
                        static_cast<float>(diameter / std::min(sx, sy)), h[x]});
     }
