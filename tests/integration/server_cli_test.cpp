@@ -431,8 +431,8 @@ TEST_F(ServerCliTest, BadCameraExitsWith5AndSaysWhy) {
   ASSERT_TRUE(exited_with(missing_net, 5));
   EXPECT_NE(missing_net.output.find("no-such-net.onnx"), std::string::npos) << missing_net.output;
   write_file("junk-net.onnx", "not a network");
-  const fs::path junk_net = write_file(
-      "vision_junk_net.json", R"({"detector": "cnn", "cnn": {"model": "junk-net.onnx"}})");
+  const fs::path junk_net = write_file("vision_junk_net.json",
+                                       R"({"detector": "cnn", "cnn": {"model": "junk-net.onnx"}})");
   const RunResult bad_net =
       run({"--camera", "synthetic:people=2", "--vision-config", junk_net.string(), "--no-net",
            "--ticks", "10", "--as-fast-as-possible"});

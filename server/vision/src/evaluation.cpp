@@ -522,7 +522,8 @@ Result<EvalReport> evaluate(const EvalOptions& options) {
     r.stage_median_ms["capture"] = report.capture_ms_median;
     r.stage_median_ms["background"] = percentile(v.bg_ms, 0.5);
     r.stage_median_ms["blobs"] = percentile(v.blobs_ms, 0.5);
-    if (options.config.detector != "blobs") r.stage_median_ms["heads"] = percentile(v.heads_ms, 0.5);
+    if (options.config.detector != "blobs")
+      r.stage_median_ms["heads"] = percentile(v.heads_ms, 0.5);
     r.stage_median_ms["tracking"] = percentile(v.tracking_ms, 0.5);
     r.stage_median_ms["total"] = r.ms_median;
     if (options.foreground) r.fg = finish_fg(v, report.illumination_events, options);
