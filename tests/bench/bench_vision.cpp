@@ -9,6 +9,7 @@
 #include <benchmark/benchmark.h>
 
 #include <map>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -124,20 +125,28 @@ void BM_HeadDetection(benchmark::State& state) {
 }
 BENCHMARK(BM_HeadDetection)->Unit(benchmark::kMillisecond)->UseRealTime();
 
-// The learned detector alone, one core: the network on the frame at its chosen scale, peaks,
-// the foreground prior (masks made before timing).
-void BM_HeadDetectionCnn(benchmark::State& state) {
-  cv::setNumThreads(1);
-  const Footage& f = wide_footage(static_cast<int>(state.range(0)));
+// A pipeline with the learned detector that has seen the training frames of `f`; nullopt, with
+// the benchmark marked skipped, when it cannot be made.
+std::optional<tv::Pipeline> trained_cnn_pipeline(benchmark::State& state, const Footage& f) {
   tv::VisionConfig config;
   config.detector = "cnn";
   auto pipeline = tv::Pipeline::create(f.calibration, config, f.frames[0].image.size());
   if (!pipeline) {
     state.SkipWithError(pipeline.error().message.c_str());
-    return;
+    return std::nullopt;
   }
-  tv::HeadCnn detector = *pipeline->head_cnn();
   for (size_t i = 0; i < kTraining; ++i) (void)pipeline->process(f.frames[i]);
+  return std::move(*pipeline);
+}
+
+// The learned detector alone, one core: the network on the frame at its chosen scale, peaks,
+// the foreground prior (masks made before timing).
+void BM_HeadDetectionCnn(benchmark::State& state) {
+  cv::setNumThreads(1);
+  const Footage& f = wide_footage(static_cast<int>(state.range(0)));
+  auto pipeline = trained_cnn_pipeline(state, f);
+  if (!pipeline) return;
+  tv::HeadCnn detector = *pipeline->head_cnn();
   std::vector<cv::Mat> masks;
   for (size_t i = kTraining; i < f.frames.size(); ++i) {
     (void)pipeline->process(f.frames[i]);
@@ -162,14 +171,8 @@ BENCHMARK(BM_HeadDetectionCnn)->Arg(640)->Arg(1280)->Unit(benchmark::kMillisecon
 void BM_VisionStageCnn(benchmark::State& state) {
   cv::setNumThreads(1);
   const Footage& f = wide_footage(static_cast<int>(state.range(0)));
-  tv::VisionConfig config;
-  config.detector = "cnn";
-  auto pipeline = tv::Pipeline::create(f.calibration, config, f.frames[0].image.size());
-  if (!pipeline) {
-    state.SkipWithError(pipeline.error().message.c_str());
-    return;
-  }
-  for (size_t i = 0; i < kTraining; ++i) (void)pipeline->process(f.frames[i]);
+  auto pipeline = trained_cnn_pipeline(state, f);
+  if (!pipeline) return;
   size_t i = kTraining;
   double tracks = 0, background = 0, heads = 0, tracking = 0;
   for (auto _ : state) {

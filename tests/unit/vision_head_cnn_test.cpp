@@ -10,6 +10,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "throng/vision/head_cnn.hpp"
+#include "throng/vision/head_points.hpp"
 #include "throng/vision/pipeline.hpp"
 #include "throng/vision/synthetic.hpp"
 
@@ -38,24 +39,6 @@ tv::Calibration overhead(double height, cv::Size size, double px_per_m) {
   const cv::Matx33d h(k, 0, -k * 0.5 * (size.width - 1), 0, -k, k * 0.5 * (size.height - 1), 0, 0,
                       1);
   return *tv::Calibration::from_homography(h, size, std::nullopt, {height, {0, 0}});
-}
-
-// Greedy one-to-one matching within `radius`, nearest first: true positives.
-int matched(const std::vector<cv::Point2f>& found, const std::vector<cv::Point2f>& truth,
-            double radius) {
-  std::vector<std::tuple<double, size_t, size_t>> pairs;
-  for (size_t i = 0; i < found.size(); ++i)
-    for (size_t j = 0; j < truth.size(); ++j)
-      pairs.emplace_back(cv::norm(found[i] - truth[j]), i, j);
-  std::sort(pairs.begin(), pairs.end());
-  std::vector<bool> used_f(found.size()), used_t(truth.size());
-  int tp = 0;
-  for (const auto& [d, i, j] : pairs) {
-    if (d > radius || used_f[i] || used_t[j]) continue;
-    used_f[i] = used_t[j] = true;
-    ++tp;
-  }
-  return tp;
 }
 
 }  // namespace
@@ -165,26 +148,29 @@ TEST(HeadCnn, FindsThePeopleOfSyntheticFramesAndTheForegroundIsOnlyAPrior) {
   tv::SyntheticSource source(sc);
   auto cnn = tv::HeadCnn::load(tv::default_head_cnn_path(), {});
   ASSERT_TRUE(cnn) << cnn.error().message;
-  int truth_total = 0, found_total = 0, tp = 0;
+  // One-to-one, nearest first, within 3 % of the width: how hand-labelled frames are scored.
+  tv::PointAccumulator score(0.03 * sc.width);
   for (int k = 0; k < 20; ++k) {
     auto frame = source.next();
     ASSERT_TRUE(frame);
     if (k % 5 != 4) continue;
-    std::vector<cv::Point2f> truth;
+    std::vector<tv::HeadLabel> truth;
     for (const tv::GroundTruthPerson& p : source.ground_truth()) {
       const cv::Point2f h = p.head_centre;
       if (p.visible && h.x >= 0 && h.y >= 0 && h.x < static_cast<float>(sc.width) &&
           h.y < static_cast<float>(sc.height))
-        truth.push_back(h);
+        truth.push_back({h, true});
     }
     const cv::Mat full(frame->image.size(), CV_8UC1, cv::Scalar(255));
     std::vector<cv::Point2f> found;
     for (const tv::Detection& d : cnn->detect(frame->image, full, source.calibration(), true))
       found.push_back(d.image_point);
-    truth_total += static_cast<int>(truth.size());
-    found_total += static_cast<int>(found.size());
-    tp += matched(found, truth, 0.03 * sc.width);
+    score.add_frame(truth, found);
   }
+  const tv::PointScore s = score.summary();
+  const auto tp = static_cast<double>(s.true_positives);
+  const auto truth_total = static_cast<double>(s.true_positives + s.false_negatives);
+  const auto found_total = static_cast<double>(s.true_positives + s.false_positives);
   // The shipped network is sure of what it finds on the synthetic camera but misses many of
   // its people (docs/vision.md: here 37 of 65 heads found and 1 false, recall 0.57 and precision
   // 0.97); real footage is what it was chosen on.

@@ -12,6 +12,7 @@
 
 #include <opencv2/imgproc.hpp>
 
+#include "support/synthetic_config.hpp"
 #include "throng/vision/synthetic.hpp"
 
 namespace tv = throng::vision;
@@ -19,9 +20,7 @@ namespace tv = throng::vision;
 namespace {
 
 tv::SyntheticConfig config(std::string_view opts) {
-  auto r = tv::parse_synthetic_options(opts);
-  EXPECT_TRUE(r.has_value()) << opts << ": " << (r ? "" : r.error().message);
-  return r ? *r : tv::SyntheticConfig{};
+  return throng::test::synthetic_config(opts);
 }
 
 bool same_gt(const std::vector<tv::GroundTruthPerson>& a,

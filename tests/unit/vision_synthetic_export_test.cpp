@@ -8,6 +8,7 @@
 #include <string_view>
 #include <vector>
 
+#include "support/synthetic_config.hpp"
 #include "throng/vision/synthetic.hpp"
 
 namespace tv = throng::vision;
@@ -15,9 +16,7 @@ namespace tv = throng::vision;
 namespace {
 
 tv::SyntheticConfig config(std::string_view opts) {
-  auto r = tv::parse_synthetic_options(opts);
-  EXPECT_TRUE(r.has_value()) << opts << ": " << (r ? "" : r.error().message);
-  return r ? *r : tv::SyntheticConfig{};
+  return throng::test::synthetic_config(opts);
 }
 
 double median(std::vector<double> v) {

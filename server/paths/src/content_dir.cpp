@@ -83,6 +83,14 @@ std::optional<fs::path> find_content(const fs::path& requested) {
   return find_content(requested, roots);
 }
 
+fs::path shipped_file(const fs::path& requested) {
+  const auto found = find_content(requested);
+  if (!found) return requested;
+  std::error_code ec;
+  const fs::path absolute = fs::absolute(*found, ec);
+  return ec ? *found : absolute;
+}
+
 std::string describe_search(std::span<const fs::path> roots) {
   std::string text = "the working directory";
   for (const fs::path& root : roots) text += ", " + root.string();

@@ -65,13 +65,7 @@ Status validate_head_cnn_params(const HeadCnnParams& p) {
 }
 
 std::filesystem::path default_head_cnn_path() {
-  namespace fs = std::filesystem;
-  const fs::path relative = fs::path("content") / "models" / "head-cnn.onnx";
-  const auto found = throng::paths::find_content(relative);
-  if (!found) return relative;
-  std::error_code ec;
-  const fs::path absolute = fs::absolute(*found, ec);
-  return ec ? *found : absolute;
+  return throng::paths::shipped_file(std::filesystem::path("content") / "models" / "head-cnn.onnx");
 }
 
 cv::Mat head_cnn_input(const cv::Mat& bgr) {

@@ -228,15 +228,8 @@ Status HeadModel::save(const std::filesystem::path& file) const {
 }
 
 std::filesystem::path default_head_model_path() {
-  namespace fs = std::filesystem;
-  const fs::path relative = fs::path("content") / "models" / "head-slbp.json";
-  const auto found = throng::paths::find_content(relative);
-  // Not found anywhere: the name the load error will show.
-  if (!found) return relative;
-  // Absolute, so that a config written with it (--print-config) reads back from anywhere.
-  std::error_code ec;
-  const fs::path absolute = fs::absolute(*found, ec);
-  return ec ? *found : absolute;
+  return throng::paths::shipped_file(std::filesystem::path("content") / "models" /
+                                     "head-slbp.json");
 }
 
 Status validate_head_params(const HeadDetectorParams& p) {

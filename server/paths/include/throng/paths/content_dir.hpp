@@ -32,6 +32,11 @@ std::optional<std::filesystem::path> find_content(const std::filesystem::path& r
                                                   std::span<const std::filesystem::path> roots);
 std::optional<std::filesystem::path> find_content(const std::filesystem::path& requested);
 
+// A shipped file (a model, say) as a default setting: where find_content finds it, made absolute
+// so that a configuration printed with it reads back from anywhere; `requested` itself when it
+// is nowhere, the name a load error will then show.
+std::filesystem::path shipped_file(const std::filesystem::path& requested);
+
 // "the working directory, /usr/share/throng, …": for messages that say where a file was not found.
 std::string describe_search(std::span<const std::filesystem::path> roots);
 
